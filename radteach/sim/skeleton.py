@@ -9,23 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from radteach.coco import COCO17_EDGES, COCO17_NAMES  # noqa: F401 (re-exported)
+
 # COCO-17 keypoints in their standard order, then the extra joints the body model needs.
-COCO17_NAMES: tuple[str, ...] = (
-    "nose", "left_eye", "right_eye", "left_ear", "right_ear",
-    "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist",
-    "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle",
-)  # fmt: skip
 EXTRA_NAMES: tuple[str, ...] = ("head_top", "neck", "pelvis", "left_toe", "right_toe", "left_hand", "right_hand")
 JOINT_NAMES: tuple[str, ...] = COCO17_NAMES + EXTRA_NAMES
 JOINT = {name: i for i, name in enumerate(JOINT_NAMES)}
 NUM_JOINTS = len(JOINT_NAMES)
 COCO17 = slice(0, 17)
-
-# COCO-17 skeleton edges (for drawing poses), as joint-index pairs.
-COCO17_EDGES: tuple[tuple[int, int], ...] = (
-    (15, 13), (13, 11), (16, 14), (14, 12), (11, 12), (5, 11), (6, 12), (5, 6), (5, 7), (6, 8),
-    (7, 9), (8, 10), (1, 2), (0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (4, 6),
-)  # fmt: skip
 
 # Body proportions as fractions of the height H.
 LENGTHS = {
