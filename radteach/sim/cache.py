@@ -1,0 +1,94 @@
+"""Simulated sessions cached by the hash of their settings, simulated in parallel worker processes.
+
+The experiments (`teacher_synth`, `har_indoor`, `env_sweep`) need many sessions; simulating one
+takes about half its duration on one core. A session's folder name carries the hash of everything
+that decides its bytes (the simulator and environment settings with its seed, and the package's
+simulator version), so a changed setting simulates anew and an unchanged one is reused. A session is
+written under a temporary name and renamed when complete, so an interrupted run leaves no half
+session that a later run would trust.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from radteach.sim.settings import EnvSettings, SimSettings
+
+# Bump when the simulator's output changes for the same settings, so that old caches are not reused.
+SIMULATOR_VERSION = 1
+
+
+def session_key(sim: SimSettings, env: EnvSettings) -> str:
+    """12 hex digits of the SHA-256 of the settings (seed included) and `SIMULATOR_VERSION`."""
+    blob = json.dumps(
+        {"sim": dataclasses.asdict(sim), "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def session_path(cache_dir: Path, sim: SimSettings, env: EnvSettings) -> Path:
+    """Where the session of these settings lives in the cache: ``<env>_seed<seed>_<key>``."""
+    return Path(cache_dir) / f"{env.name}_seed{sim.seed}_{session_key(sim, env)}"
+
+
+def _simulate_one(sim: SimSettings, env: EnvSettings, final: str) -> str:
+    import cv2
+
+    from radteach.sim.session_writer import simulate_session
+
+    cv2.setNumThreads(1)
+    final_path = Path(final)
+    partial = final_path.with_name(f".partial-{final_path.name}-{os.getpid()}")
+    if partial.exists():
+        shutil.rmtree(partial)
+    simulate_session(sim, env, partial)
+    try:
+        partial.rename(final_path)
+    except OSError:  # another process finished the same session first
+        shutil.rmtree(partial, ignore_errors=True)
+    return final
+
+
+def cached_sessions(
+    sim: SimSettings,
+    env: EnvSettings,
+    seeds: Sequence[int],
+    cache_dir: str | Path,
+    workers: int = 1,
+    on_done: Callable[[Path, bool], None] | None = None,
+) -> list[Path]:
+    """Session folders for ``sim`` with each seed in ``seeds``, simulating only the missing ones.
+
+    workers: parallel processes (1 = in this process). on_done(path, was_cached) is called per session.
+    Returns the folders in the order of ``seeds``.
+    """
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    wanted = [dataclasses.replace(sim, seed=int(s)) for s in seeds]
+    paths = [session_path(cache_dir, s, env) for s in wanted]
+    missing = [(s, p) for s, p in zip(wanted, paths, strict=True) if not (p / "session.json").is_file()]
+    for p in paths:
+        if (p / "session.json").is_file() and on_done:
+            on_done(p, True)
+    if workers <= 1 or len(missing) <= 1:
+        for s, p in missing:
+            _simulate_one(s, env, str(p))
+            if on_done:
+                on_done(p, False)
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(missing))) as pool:
+            futures = [pool.submit(_simulate_one, s, env, str(p)) for s, p in missing]
+            for f in futures:
+                done = Path(f.result())
+                if on_done:
+                    on_done(done, False)
+    return paths
