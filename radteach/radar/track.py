@@ -8,7 +8,8 @@ is its centroid: x, y on the ground plane for ``dim = 2``, x, y, z for ``dim = 3
    discretised: per axis ``q · [[dt³/3, dt²/2], [dt²/2, dt]]`` (Bar-Shalom, Li and Kirubarajan,
    *Estimation with Applications to Tracking and Navigation*, §6.2.2);
 2. computes the squared Mahalanobis distance ``d² = νᵀ S⁻¹ ν`` of every (track, measurement) pair,
-   with the innovation ``ν = z − H x'`` and its covariance ``S = H P' Hᵀ + R``, ``R = σ² I``;
+   with the innovation ``ν = z − H x'`` and its covariance ``S = H P' Hᵀ + R``, ``R = σ² I`` (or the
+   measurement's own covariance, when `update` is given ``measurement_cov``);
 3. gates (``d² <= gate``), then assigns globally with `scipy.optimize.linear_sum_assignment` on the
    cost ``d²`` (gated-out pairs cost a large constant, and assignments above the gate are dropped):
    first the confirmed tracks, then the tentative tracks on the measurements left over;
@@ -17,7 +18,7 @@ is its centroid: x, y on the ground plane for ``dim = 2``, x, y, z for ``dim = 3
    updates, the birth included; a tentative track that can no longer reach M in N is deleted;
 6. deletes confirmed tracks after ``max_misses`` consecutive misses (they move to `Tracker.archive`);
 7. births a tentative track at every unassigned measurement (zero velocity, std
-   ``initial_velocity_std``; ``birth_hits = 1`` confirms at birth).
+   ``initial_velocity_std``, position covariance R; ``birth_hits = 1`` confirms at birth).
 
 Track ids start at 1, increase and are never reused by the same tracker (`Tracker.reset` starts
 again at 1). All arrays are float64, positions in m, velocities in m/s, times in s.
@@ -228,11 +229,13 @@ class Tracker:
         Q = q * np.kron(np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]]), eye)
         return F, Q
 
-    def update(self, clusters: np.ndarray, t: float) -> list[Track]:
+    def update(self, clusters: np.ndarray, t: float, measurement_cov: np.ndarray | None = None) -> list[Track]:
         """Advance to time ``t`` (s) with one frame's clusters; return the confirmed alive tracks by id.
 
         ``clusters`` is a 1-D structured array with the fields x, y (and z for ``dim = 3``), normally
         `radteach.radar.cluster.CLUSTER_DTYPE`; it may be empty. ``t`` must increase from call to call.
+        ``measurement_cov``: optional float64 [m, dim, dim] covariance of each cluster's position (m²),
+        for sensors whose error depends on the measurement (a camera's ground position); None → σ² I.
         """
         t = float(t)
         if not math.isfinite(t):
@@ -243,6 +246,7 @@ class Tracker:
                 "times must increase"
             )
         z, cluster_index = self._measurements(clusters)
+        R = self._measurement_cov(measurement_cov, z.shape[0])  # [m, d, d]
         dt = 0.0 if self._t is None else t - self._t
         self._t = t
         d = self._dim
@@ -255,25 +259,37 @@ class Tracker:
             X = np.stack([track.state for track in tracks]) @ F.T  # [n, 2d]
             P = F @ np.stack([track.covariance for track in tracks]) @ F.T + Q  # [n, 2d, 2d]
             if m:
-                S_inv = np.linalg.inv(P[:, :d, :d] + self._R)  # [n, d, d]
+                S_inv = np.linalg.inv(P[:, None, :d, :d] + R[None])  # [n, m, d, d]
                 nu = z[None, :, :] - X[:, None, :d]  # [n, m, d]
-                d2 = np.einsum("nmi,nij,nmj->nm", nu, S_inv, nu)
+                d2 = np.einsum("nmi,nmij,nmj->nm", nu, S_inv, nu)
                 confirmed = np.array([track.confirmed for track in tracks])
                 rows, cols = self._assign(d2, confirmed)
                 if rows.size:
-                    P_a = P[rows]
-                    K = P_a[:, :, :d] @ S_inv[rows]  # P Hᵀ S⁻¹, [a, 2d, d]
+                    P_a, R_a = P[rows], R[cols]
+                    K = P_a[:, :, :d] @ S_inv[rows, cols]  # P Hᵀ S⁻¹, [a, 2d, d]
                     X[rows] += np.einsum("aij,aj->ai", K, nu[rows, cols])
                     IKH = np.eye(2 * d) - K @ self._H
-                    P[rows] = IKH @ P_a @ IKH.transpose(0, 2, 1) + K @ self._R @ K.transpose(0, 2, 1)
+                    P[rows] = IKH @ P_a @ IKH.transpose(0, 2, 1) + K @ R_a @ K.transpose(0, 2, 1)
                     track_meas[rows] = cols
             self._bookkeep(X, P, track_meas, cluster_index, t)
 
         used = np.zeros(m, bool)
         used[track_meas[track_meas >= 0]] = True
         for j in np.flatnonzero(~used):
-            self._birth(z[j], int(cluster_index[j]), t)
+            self._birth(z[j], int(cluster_index[j]), t, R[j])
         return [track for track in self._tracks if track.confirmed]
+
+    def _measurement_cov(self, cov: np.ndarray | None, m: int) -> np.ndarray:
+        """R of every measurement, float64 [m, d, d] (σ² I for all when ``cov`` is None)."""
+        d = self._dim
+        if cov is None:
+            return np.broadcast_to(self._R, (m, d, d))
+        R = np.asarray(cov, dtype=np.float64)
+        if R.shape != (m, d, d):
+            raise ValueError(f"Tracker.update: measurement_cov has shape {R.shape}, expected {(m, d, d)}")
+        if not np.isfinite(R).all() or (np.linalg.eigvalsh(0.5 * (R + R.transpose(0, 2, 1))) <= 0).any():
+            raise ValueError("Tracker.update: measurement_cov is not finite symmetric positive definite")
+        return R
 
     def _assign(self, d2: np.ndarray, confirmed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Gated global assignment, confirmed tracks first, then tentative ones on what is left.
@@ -330,12 +346,14 @@ class Tracker:
             alive.append(track)
         self._tracks = alive
 
-    def _birth(self, z: np.ndarray, cluster: int, t: float) -> None:
+    def _birth(self, z: np.ndarray, cluster: int, t: float, R: np.ndarray) -> None:
         state = np.concatenate([z, np.zeros(self._dim)])
+        covariance = self._P0.copy()
+        covariance[: self._dim, : self._dim] = R
         track = Track(
             id=self._next_id,
             state=state,
-            covariance=self._P0.copy(),
+            covariance=covariance,
             confirmed=self.settings.birth_hits <= 1,
             hits=1,
             misses=0,
