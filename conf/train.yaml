@@ -8,6 +8,7 @@ defaults:
   - _self_
 
 seed: 0
+job: radteach.tasks.train.train_student   # the function that does the work (experiments may name another)
 out: null                    # run folder; null: outputs/train/<date>/<time>
 threads: null                # torch intra-op threads (null: torch's default)
 optimizer:

@@ -48,22 +48,16 @@ def run_baselines(cfg: DictConfig, datamodule) -> dict[str, float]:
     return metrics
 
 
-def train(cfg: DictConfig) -> dict[str, float]:
-    """The task function: a composed config in, the flat metrics dict out (also written to metrics.json)."""
+def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> dict[str, float]:
+    """Train ``cfg.student`` on ``datamodule`` with the trainer, logger and callbacks of ``cfg``, then
+    test the best checkpoint once if the datamodule has a test set. Metric keys get ``prefix``; the
+    test confusion matrix goes to ``out/confusion_<prefix>test.png``."""
     import lightning as L
 
     from radteach.eval.figures import save_confusion
     from radteach.systems.classification import ClassificationSystem
 
-    out = run_folder(cfg)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    L.seed_everything(cfg.seed, workers=True, verbose=False)
-    if cfg.get("threads"):
-        torch.set_num_threads(int(cfg.threads))
     start = time.perf_counter()
-
-    datamodule = instantiate(cfg.data)
     datamodule.setup("fit")
     model = instantiate(cfg.student, num_classes=datamodule.num_classes, in_features=datamodule.num_features)
     trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
@@ -78,14 +72,16 @@ def train(cfg: DictConfig) -> dict[str, float]:
             sched["total_steps"] = max(1, steps * int(trainer_cfg["max_epochs"]))
         scheduler = instantiate(sched)
     per_step = scheduler is not None and "total_steps" in cfg.scheduler
+    system_options = OmegaConf.to_container(cfg.system, resolve=True)
     system = ClassificationSystem(model=model, class_names=datamodule.class_names,
                                   optimizer=instantiate(cfg.optimizer), scheduler=scheduler,
-                                  ema_decay=cfg.system.ema_decay, label_smoothing=cfg.system.label_smoothing,
-                                  scheduler_interval="step" if per_step else "epoch")
-    callbacks = [instantiate(c, **({"dirpath": str(out / "checkpoints")} if "ModelCheckpoint" in c._target_ else {}))
+                                  scheduler_interval="step" if per_step else "epoch", **system_options)
+    run_dir = out / prefix.strip("/") if prefix else out
+    ckpt_dir = {"dirpath": str(run_dir / "checkpoints")}
+    callbacks = [instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {}))
                  for c in (cfg.get("callbacks") or {}).values()]
-    logger = instantiate(cfg.logger, save_dir=str(out)) if cfg.get("logger") else False
-    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=logger, default_root_dir=str(out))
+    logger = instantiate(cfg.logger, save_dir=str(run_dir)) if cfg.get("logger") else False
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=logger, default_root_dir=str(run_dir))
     trainer.fit(system, datamodule=datamodule)
     train_seconds = time.perf_counter() - start
 
@@ -95,17 +91,50 @@ def train(cfg: DictConfig) -> dict[str, float]:
     metrics.update({k: _scalar(v) for k, v in trainer.callback_metrics.items() if k.startswith("train/")})
     if checkpoint is not None and checkpoint.best_model_score is not None:
         metrics["val/best_acc"] = _scalar(checkpoint.best_model_score)
-    if datamodule.test_root:
+    if getattr(datamodule, "has_test", bool(getattr(datamodule, "test_root", None))):
         datamodule.setup("test")
         results = trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)[0]
         metrics.update({k: _scalar(v) for k, v in results.items()})
         confusion = getattr(system, "last_confusion", {}).get("test")
         if confusion is not None:
-            save_confusion(confusion, datamodule.class_names, out / "confusion_test.png",
+            save_confusion(confusion, datamodule.class_names, out / f"confusion_{prefix.replace('/', '_')}test.png",
                            title=f"{type(model).__name__} on the test set")
+    return {f"{prefix}{k}": v for k, v in metrics.items()}
+
+
+def train_student(cfg: DictConfig) -> dict[str, float]:
+    """The default job: train one student on ``cfg.data``, test it, run the baselines beside it."""
+    out = run_folder(cfg)
+    datamodule = instantiate(cfg.data)
+    metrics = fit_and_test(cfg, datamodule, out)
     metrics.update(run_baselines(cfg, datamodule))
+    return metrics
+
+
+def train(cfg: DictConfig) -> dict[str, float]:
+    """The task function: a composed config in, the flat metrics dict out (also written to metrics.json).
+
+    ``cfg.job`` names the function that does the work (`train_student` unless an experiment says
+    otherwise, e.g. the teacher's or the camera-labeled radar experiment).
+    """
+    from hydra.utils import get_method
+
+    out = run_folder(cfg)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    seed_run(cfg)
+    metrics = get_method(str(cfg.get("job") or "radteach.tasks.train.train_student"))(cfg)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True))
     return metrics
+
+
+def seed_run(cfg: DictConfig) -> None:
+    """Seed everything from ``cfg.seed`` and set the torch thread count from ``cfg.threads``."""
+    import lightning as L
+
+    L.seed_everything(cfg.seed, workers=True, verbose=False)
+    if cfg.get("threads"):
+        torch.set_num_threads(int(cfg.threads))
 
 
 def main(argv: list[str]) -> int:
