@@ -1,0 +1,44 @@
+# @package _global_
+# The main job: the camera teaches the radar, indoors in normal light (the seed paper's set-up).
+# `python -m radteach train +exp=har_indoor [env=outdoor_far] [seed=3] [sessions.count=20]`
+# Simulates sessions (cached), runs the radar DSP and the camera teacher on each, labels the radar
+# tracks by correlation, trains the student on the camera's labels and, beside it, on ground truth,
+# and tests both on held-out sessions against ground truth. Splits are by session, 60/20/20.
+defaults:
+  - override /student: pointnet_temporal
+  - override /data: null
+  - /sim: default
+  - /env: indoor_normal
+  - /radar: default
+  - /teacher: default
+  - /label: default
+  - _self_
+
+job: radteach.tasks.har_indoor.har_indoor
+sessions:
+  count: 10                  # simulated sessions; split 60/20/20 into train/val/test by session
+  first_seed: 0              # session k uses sim.seed = first_seed + k
+  split: [0.6, 0.2, 0.2]
+sim:
+  duration_s: 30.0
+  num_people: [1, 3]
+radar:
+  cluster:
+    eps: 0.5                 # people: one cluster per body
+  tracker:
+    process_noise: 4.0       # people turn, stop, fall: more manoeuvre than the DSP default
+    measurement_noise: 0.25
+    max_misses: 20           # 1 s at 20 Hz: keep a person's track through short dropouts
+windows:
+  window: 20                 # radar frames per sample (1 s at 20 Hz)
+  stride: 5
+  max_points: 32
+  batch_size: 64
+system:
+  use_weights: false         # weight each sample's loss by the teacher's confidence
+  target: hard               # hard (teacher's arg-max) or soft (its probabilities)
+cache_dir: ${oc.env:RADTEACH_CACHE,~/.cache/radteach}
+workers: 2                   # processes for simulation and per-session DSP + teacher + labeler
+threads_per_worker: 1
+trainer:
+  max_epochs: 15

@@ -1,0 +1,158 @@
+"""The camera-labeled radar experiment (`train +exp=har_indoor`, and `env_sweep` over environments).
+
+1. Simulate ``sessions.count`` sessions of ``cfg.env`` (cached by the hash of their settings).
+2. Per session (parallel, cached): radar DSP → tracks; camera teacher → camera tracks; correlation
+   labeler → labels on the radar track frames (`tasks.prepare_sessions`).
+3. Split by session 60/20/20 (never windows of one session on two sides).
+4. Train the student on the teacher's labels (validation on the teacher's labels of the validation
+   sessions, as a user without ground truth would), and the same student on ground-truth labels.
+5. Test both on the test sessions against ground truth; the teacher alone is measured on the same
+   sessions' camera frames.
+
+metrics.json: ``test/camera_acc``, ``test/radar_acc``, ``test/radar_gt_acc``, ``test/similarity`` =
+1 − |camera − radar|, ``test/radar_minus_camera``, per-class F1 of both students (``radar/test/f1/...``,
+``radar_gt/test/f1/...``), the labeler's ``label/*`` (configured assignment) and ``label_paper/*``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from radteach.tasks.common import simulated_sessions
+from radteach.tasks.train import fit_and_test, run_folder
+
+
+def split_sessions(n: int, fractions: list[float], seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indices of the train / val / test sessions: a seeded shuffle cut by ``fractions``, each part ≥ 1."""
+    if n < 3:
+        from radteach.errors import ConfigError
+
+        raise ConfigError(f"sessions.count is {n}, expected at least 3 (train, validation and test sessions)")
+    order = np.random.default_rng(seed).permutation(n)
+    n_val = max(1, int(round(fractions[1] * n)))
+    n_test = max(1, int(round(fractions[2] * n)))
+    n_train = n - n_val - n_test
+    return np.sort(order[:n_train]), np.sort(order[n_train : n_train + n_val]), np.sort(order[n_train + n_val :])
+
+
+def load_prepared(folder: Path, truth_labels: bool, assignment: str = "labels"):
+    """One prepared session as a `LabeledSession`: the teacher's labels, or the ground truth's."""
+    from radteach.data.labeled import LabeledSession
+    from radteach.radar.track_frames import TrackFrames
+
+    frames = TrackFrames.load(folder / "track_frames.npz")
+    if truth_labels:
+        with np.load(folder / "truth.npz") as z:
+            return LabeledSession(frames, z["activity"], session=folder.name)
+    with np.load(folder / f"{assignment}.npz") as z:
+        return LabeledSession(frames, z["label"], probs=z["prob"], weights=z["confidence"], session=folder.name)
+
+
+def _datamodule(cfg: DictConfig, train, val, test, classes):
+    from radteach.data.labeled import LabeledDataModule
+
+    w = cfg.windows
+    return LabeledDataModule(
+        train=train,
+        val=val,
+        test=test,
+        class_names=list(classes),
+        window=int(w.window),
+        stride=int(w.stride),
+        max_points=int(w.max_points),
+        batch_size=int(w.batch_size),
+        seed=int(cfg.seed),
+    )
+
+
+def teacher_accuracy(prepared: list[Path]) -> float:
+    """The teacher's per-person-frame activity accuracy over ``prepared`` sessions (from their eval.json)."""
+    pred, true = [], []
+    for p in prepared:
+        ev = json.loads((p / "eval.json").read_text())["teacher"]
+        pred += ev["act_pred"]
+        true += ev["act_true"]
+    return float(np.mean(np.array(pred) == np.array(true))) if true else 0.0
+
+
+def har_indoor(cfg: DictConfig) -> dict[str, float]:
+    """The job function named by ``exp/har_indoor.yaml`` (called by `tasks.train.train`)."""
+    from rich.progress import Progress
+
+    from radteach.camera.types import CameraTracks
+    from radteach.eval.label_truth import summarise_label_counts
+    from radteach.tasks.prepare_sessions import prepare_sessions
+
+    out = run_folder(cfg)
+    s = cfg.sessions
+    seeds = [int(s.first_seed) + k for k in range(int(s.count))]
+    paths = simulated_sessions(cfg, seeds)
+    job_cfg = OmegaConf.to_container(cfg, resolve=True)
+    prep_cfg = {k: job_cfg[k] for k in ("radar", "teacher", "label")}
+    prep_cfg["threads_per_worker"] = job_cfg.get("threads_per_worker", 1)
+    with Progress() as bar:
+        task = bar.add_task("DSP + teacher + labeler", total=len(paths))
+        prepared = prepare_sessions(
+            paths,
+            prep_cfg,
+            Path(str(cfg.cache_dir)).expanduser() / "prepared",
+            workers=int(cfg.workers),
+            on_done=lambda _p: bar.advance(task),
+        )
+    train_i, val_i, test_i = split_sessions(len(prepared), list(s.split), int(cfg.seed))
+    classes = CameraTracks.load(prepared[0] / "camera_tracks.npz").classes
+    pick = lambda idx, truth: [load_prepared(prepared[i], truth) for i in idx]  # noqa: E731
+    test = pick(test_i, True)
+    metrics: dict[str, float] = {}
+    metrics.update(
+        fit_and_test(
+            cfg, _datamodule(cfg, pick(train_i, False), pick(val_i, False), test, classes), out, prefix="radar/"
+        )
+    )
+    metrics.update(
+        fit_and_test(
+            cfg, _datamodule(cfg, pick(train_i, True), pick(val_i, True), test, classes), out, prefix="radar_gt/"
+        )
+    )
+    camera = teacher_accuracy([prepared[i] for i in test_i])
+    radar = metrics.get("radar/test/acc", 0.0)
+    metrics.update(
+        {
+            "test/camera_acc": camera,
+            "test/radar_acc": radar,
+            "test/radar_gt_acc": metrics.get("radar_gt/test/acc", 0.0),
+            "test/similarity": 1.0 - abs(camera - radar),
+            "test/radar_minus_camera": radar - camera,
+            "sessions/train": float(len(train_i)),
+            "sessions/val": float(len(val_i)),
+            "sessions/test": float(len(test_i)),
+        }
+    )
+    evals = [json.loads((p / "eval.json").read_text()) for p in prepared]
+    for name, prefix in (("labels", "label"), ("labels_paper", "label_paper")):
+        metrics.update(summarise_label_counts([e[name] for e in evals if name in e], prefix))
+    print_table(metrics)
+    return metrics
+
+
+def print_table(metrics: dict[str, float]) -> None:
+    keys = [
+        "test/camera_acc",
+        "test/radar_acc",
+        "test/radar_gt_acc",
+        "test/similarity",
+        "test/radar_minus_camera",
+        "label/assoc_precision",
+        "label/assoc_recall",
+        "label/label_acc",
+        "label/coverage",
+        "label_paper/assoc_precision",
+        "label_paper/label_acc",
+    ]
+    for k in keys:
+        if k in metrics:
+            print(f"{k:30s} {metrics[k]:8.4f}")

@@ -1,0 +1,202 @@
+"""Per session, everything the camera-labeled radar experiments need, computed once and cached.
+
+For one session folder (`prepare_session`):
+
+1. radar: `radar.track_frames` (DSP, world-frame tracks, cluster points, range-Doppler and
+   micro-Doppler crops) → ``track_frames.npz``;
+2. camera: the teacher (`camera.Teacher`) → ``camera_tracks.npz``;
+3. labeler: `label.Labeler` with the configured assignment and with the paper's rule →
+   ``labels.npz`` / ``labels_paper.npz``, one row per track-frame row (label −1 where unlabeled);
+4. measuring only, for simulated sessions: the ground-truth activity of each track-frame row
+   (``truth.npz``), the teacher's per-person-frame activity predictions against the truth, and the
+   labeler's counts (``eval.json``). None of the steps above reads these.
+
+The cache key hashes the session folder's name (which carries the simulator's settings hash), the
+radar, teacher and label configs and the teacher's weights files, so a changed setting recomputes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+_TEACHERS: dict[str, Any] = {}  # per worker process: the teacher built once per config
+
+
+def _weights_digest(teacher_cfg: dict) -> str:
+    from radteach.models.weights import resolve_weights
+
+    h = hashlib.sha256()
+    for part in ("detector", "pose", "activity"):
+        w = teacher_cfg.get(part, {}).get("weights")
+        if w:
+            p = resolve_weights(w)
+            h.update(p.read_bytes() if p.is_file() else str(p).encode())
+    return h.hexdigest()
+
+
+def prepare_key(session: Path, cfg: dict) -> str:
+    blob = json.dumps(
+        {
+            "session": session.name,
+            "radar": cfg["radar"],
+            "teacher": cfg["teacher"],
+            "label": cfg["label"],
+            "weights": _weights_digest(cfg["teacher"]),
+            "version": 1,
+        },
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def _empty_rows(n: int, c: int) -> dict[str, np.ndarray]:
+    return {
+        "label": np.full(n, -1, np.int64),
+        "prob": np.zeros((n, c), np.float32),
+        "confidence": np.zeros(n, np.float32),
+        "camera_track": np.full(n, -1, np.int64),
+        "r": np.zeros(n, np.float32),
+    }
+
+
+def _labels_on_rows(labeled, tf) -> dict[str, np.ndarray]:
+    """LabeledSet rows → arrays aligned with the TrackFrames rows (label −1 where unlabeled)."""
+    out = _empty_rows(len(tf), len(labeled.classes))
+    index = {(int(k), int(f)): i for i, (k, f) in enumerate(zip(tf.track_id, tf.frame, strict=True))}
+    for j, (k, f) in enumerate(zip(labeled.track_id, labeled.frame, strict=True)):
+        i = index.get((int(k), int(f)))
+        if i is None:
+            continue
+        out["label"][i] = labeled.label[j]
+        out["prob"][i] = labeled.prob[j]
+        out["confidence"][i] = labeled.confidence[j]
+        out["camera_track"][i] = labeled.camera_track_id[j]
+        out["r"][i] = labeled.r[j]
+    return out
+
+
+def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
+    """Do steps 1–4 of the module docstring for one session into the new folder ``out_path``."""
+    import cv2
+    import torch
+    from omegaconf import OmegaConf
+
+    from radteach.config import to_settings
+    from radteach.eval.camera_truth import camera_truth
+    from radteach.eval.label_truth import label_metrics, radar_rows_truth
+    from radteach.eval.teacher_eval import evaluate_session
+    from radteach.io.session import load_ground_truth, load_session
+    from radteach.label.align import RadarTracks
+    from radteach.label.labeler import Labeler, LabelSettings
+    from radteach.radar.pipeline import RadarSettings
+    from radteach.radar.track_frames import track_frames
+    from radteach.tasks.common import build_teacher
+
+    torch.set_num_threads(int(cfg.get("threads_per_worker") or 1))
+    cv2.setNumThreads(1)
+    out = Path(out_path)
+    partial = out.with_name(f".partial-{out.name}-{os.getpid()}")
+    if partial.exists():
+        shutil.rmtree(partial)
+    partial.mkdir(parents=True)
+    session = load_session(session_path)
+
+    tf = track_frames(
+        session.radar_cfg,
+        session.radar_frames(),
+        session.radar_times,
+        session.calibration,
+        to_settings(RadarSettings, cfg["radar"], "radar"),
+    )
+    tf.save(partial / "track_frames.npz")
+
+    key = json.dumps(cfg["teacher"], sort_keys=True)
+    if key not in _TEACHERS:
+        _TEACHERS[key] = build_teacher(OmegaConf.create(cfg["teacher"]))
+    teacher = _TEACHERS[key]
+    gt = load_ground_truth(session) if session.simulated else None
+    truth = camera_truth(session, gt) if gt is not None else None
+    if truth is not None:
+        teacher_result, tracks = evaluate_session(teacher, session, truth)
+    else:
+        teacher_result, tracks = None, teacher.run(session)
+    tracks.save(partial / "camera_tracks.npz")
+
+    radar = RadarTracks.from_columns(tf.columns(), where=session.name)
+    settings = to_settings(LabelSettings, cfg["label"], "label")
+    evaluation: dict[str, Any] = {"session": session.name}
+    for name, assign in (("labels", settings.assign), ("labels_paper", "paper")):
+        if len(radar) and len(tracks):
+            labeled = Labeler(dataclasses.replace(settings, assign=assign)).run(radar, tracks, where=session.name)
+            rows = _labels_on_rows(labeled, tf)
+            evaluation[f"{name}_offset_s"] = float(labeled.offset_s)
+        else:
+            rows = _empty_rows(len(tf), len(tracks.classes))
+        np.savez_compressed(partial / f"{name}.npz", **rows)
+        if gt is not None:
+            evaluation[name] = label_metrics(
+                session,
+                gt,
+                tf.t,
+                tf.frame,
+                np.column_stack([tf.x, tf.y]),
+                rows["label"] >= 0,
+                rows["label"],
+                rows["camera_track"],
+                tracks,
+                truth,
+            )
+    if gt is not None:
+        person, activity = radar_rows_truth(tf.t, np.column_stack([tf.x, tf.y]), gt)
+        np.savez_compressed(partial / "truth.npz", person=person, activity=activity)
+        evaluation["teacher"] = {
+            "act_pred": teacher_result.act_pred,
+            "act_true": teacher_result.act_true,
+            "person_frames": teacher_result.truth_people_frames,
+        }
+    (partial / "eval.json").write_text(json.dumps(evaluation))
+    try:
+        partial.rename(out)
+    except OSError:  # prepared meanwhile by another process
+        shutil.rmtree(partial, ignore_errors=True)
+    return out_path
+
+
+def prepare_sessions(
+    sessions: Sequence[Path],
+    cfg: dict,
+    cache_dir: Path,
+    workers: int = 1,
+    on_done: Callable[[Path], None] | None = None,
+) -> list[Path]:
+    """Prepared folders for ``sessions`` (in order), computing the missing ones in ``workers`` processes."""
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    outs = [cache_dir / f"{Path(s).name}_{prepare_key(Path(s), cfg)}" for s in sessions]
+    todo = [(str(s), str(o)) for s, o in zip(sessions, outs, strict=True) if not (o / "eval.json").is_file()]
+    for o in outs:
+        if (o / "eval.json").is_file() and on_done:
+            on_done(o)
+    if workers <= 1 or len(todo) <= 1:
+        for s, o in todo:
+            prepare_session(s, cfg, o)
+            if on_done:
+                on_done(Path(o))
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+            for f in [pool.submit(prepare_session, s, cfg, o) for s, o in todo]:
+                done = Path(f.result())
+                if on_done:
+                    on_done(done)
+    return outs
