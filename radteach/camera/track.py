@@ -137,7 +137,11 @@ class GroundTracker:
         Returns int64 [n]: the confirmed track id of each detection, 0 where it is not assigned, starts
         a tentative track, or is NaN (NaN rows are not measurements).
         """
-        xy = np.asarray(ground_xy, dtype=np.float64).reshape(-1, 2)
+        xy = np.asarray(ground_xy, dtype=np.float64)
+        if xy.size == 0:
+            xy = xy.reshape(0, 2)
+        if xy.ndim != 2 or xy.shape[1] != 2:
+            raise ValueError(f"GroundTracker.update: ground_xy has shape {list(xy.shape)}, expected [n, 2] (world m)")
         n = len(xy)
         rows = np.flatnonzero(np.isfinite(xy).all(axis=1))
         meas = np.zeros(len(rows), _MEAS_DTYPE)
