@@ -18,13 +18,14 @@ spanning a step longer than ``max_gap_s`` (camera frames missing) are skipped.
    each axis by how much the person moves along it (an axis along which neither moves adds almost
    nothing, where a plain mean of per-axis r would add a pure-noise r at full weight); and for motion
    along one axis it is exactly Eq. 9 on that axis. It needs only the total displacement variance of
-   each track to be non-zero, which the motion threshold guarantees.
+   each track to be non-zero (``MIN_STEP_STD_M``, step 3).
 3. **Still tracks**: the motion of a track in a window (`window_motion`) is the speed implied by the
-   spread of its positions, ``√12 · sqrt(Σ_a var_a(p)) / D`` over the window's duration D (m/s): exact
-   for walking straight at constant speed, about ``√12 · σ / D`` for someone standing with position
-   noise σ. (The spread of the displacement steps, the denominator of r, is no measure of motion on
-   real tracks: differencing doubles the noise variance, so a standing person's jitter looks like
-   brisk walking, while a steady walker's steps hardly vary.) A pair is *moving* when both tracks
+   spread of its n positions, ``sqrt(12 · Σ_a var_a(p) / (n² − 1)) / Δ`` with Δ = D / (n − 1) the mean
+   frame step over the window's duration D (m/s): exact for walking straight at constant speed on
+   evenly spaced frames, about ``√12 · σ / D`` for someone standing with position noise σ. (The
+   spread of the displacement steps, the denominator of r, is no measure of motion on real tracks:
+   differencing doubles the noise variance, so a standing person's jitter looks like brisk walking,
+   while a steady walker's steps hardly vary.) A pair is *moving* when both tracks
    move at least ``min_motion_mps`` and both displacement vectors have a spread of at least
    ``MIN_STEP_STD_M`` (else r is undefined: never divided by ~0). If not, with ``still="gate"`` the
    pair may still be associated by position (mean ground distance over the window within
@@ -129,8 +130,10 @@ def displacement_correlation(camera_disp: np.ndarray, radar_disp: np.ndarray, mi
 def window_motion(positions: np.ndarray, duration_s: float | np.ndarray) -> np.ndarray:
     """Speed implied by the spread of positions ``[..., n, 2]`` over ``duration_s`` (m/s; module step 3)."""
     p = np.asarray(positions, dtype=np.float64)
-    spread = np.sqrt(np.sum(np.var(p, axis=-2), axis=-1))
-    return math.sqrt(12.0) * spread / duration_s
+    n = p.shape[-2]
+    var = np.sum(np.var(p, axis=-2), axis=-1)
+    step = np.asarray(duration_s, dtype=np.float64) / (n - 1)
+    return np.sqrt(12.0 * var / (n * n - 1.0)) / step
 
 
 @dataclass

@@ -59,7 +59,7 @@ class LabelSettings:
     distance_weight: weight of ``distance / max_distance_m`` in the hungarian cost (>= 0).
     still: "gate" (a pair where either barely moves is associated by position) or "unlabeled".
     min_motion_mps: a track moves in a window if the speed implied by the spread of its positions
-        (``√12 · std / duration``) is at least this (m/s, > 0); a pair where either does not is
+        (`associate.window_motion`) is at least this (m/s, > 0); a pair where either does not is
         handled by ``still``.
     smooth_windows: the windows around a frame vote on its partner (else one window decides).
     streaming: causal mode: alignment and decisions never look ahead.
