@@ -18,6 +18,8 @@ from torch import nn
 from torch.optim.swa_utils import AveragedModel
 from torchmetrics.classification import MulticlassAccuracy, MulticlassConfusionMatrix, MulticlassF1Score
 
+from radteach.errors import ConfigError
+
 
 def _warmup_ema(decay: float) -> Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]:
     def average(averaged: torch.Tensor, current: torch.Tensor, num_averaged: torch.Tensor) -> torch.Tensor:
@@ -30,7 +32,10 @@ def _warmup_ema(decay: float) -> Callable[[torch.Tensor, torch.Tensor, torch.Ten
 class ClassificationSystem(L.LightningModule):
     """model: a student (`forward(batch) -> logits`); optimizer / scheduler: partials taking the
     parameters / the optimizer (Hydra ``_partial_: true``); ema_decay: None disables EMA;
-    label_smoothing: of the cross-entropy; use_weights: scale each sample's loss by ``batch["weight"]``;
+    label_smoothing: of the cross-entropy; use_weights: the training loss is the mean of the samples' losses
+    weighted by ``batch["weight"]`` (teacher confidence) when the batch has it; target: ``hard`` (cross-entropy
+    with ``batch["label"]``) or ``soft`` (cross-entropy with the teacher's probabilities ``batch["prob"]``
+    ``[B, C]``, i.e. ``−Σ_c p_c log softmax(logits)_c``; validation and test always score ``label``);
     scheduler_interval: ``step`` for schedules defined over optimiser steps (OneCycleLR), else ``epoch``."""
 
     def __init__(
@@ -43,8 +48,12 @@ class ClassificationSystem(L.LightningModule):
         label_smoothing: float = 0.0,
         use_weights: bool = True,
         scheduler_interval: str = "epoch",
+        target: str = "hard",
     ):
         super().__init__()
+        if target not in ("hard", "soft"):
+            raise ConfigError(f"system.target is '{target}', expected hard or soft")
+        self.target = target
         self.model = model
         self.class_names = list(class_names)
         self.optimizer_factory = optimizer
@@ -76,8 +85,14 @@ class ClassificationSystem(L.LightningModule):
         return self.eval_model()(batch)
 
     def _loss(self, logits: torch.Tensor, batch: dict[str, Any]) -> torch.Tensor:
-        loss = nn.functional.cross_entropy(logits, batch["label"], reduction="none",
-                                           label_smoothing=self.label_smoothing)
+        if self.target == "soft":
+            if "prob" not in batch:
+                raise ConfigError("system.target is soft but the batch has no 'prob', expected the teacher's "
+                                  "class probabilities [B, classes] from the data")
+            target = batch["prob"].to(logits.dtype)
+        else:
+            target = batch["label"]
+        loss = nn.functional.cross_entropy(logits, target, reduction="none", label_smoothing=self.label_smoothing)
         if self.use_weights and "weight" in batch:
             w = batch["weight"].to(loss.dtype)
             return (loss * w).sum() / w.sum().clamp_min(1e-6)
@@ -104,6 +119,8 @@ class ClassificationSystem(L.LightningModule):
         self.log(f"{stage}/loss", loss, prog_bar=stage == "val", batch_size=len(preds))
         if stage == "test" and "meta" in batch:
             for meta, p, y in zip(batch["meta"], preds.tolist(), batch["label"].tolist(), strict=True):
+                if "file" not in meta:  # windows of tracks (no file-level label) are not voted
+                    continue
                 self._file_votes[meta["file"]].append(p)
                 self._file_label[meta["file"]] = y
         return loss

@@ -1,4 +1,6 @@
-"""Every student config: forward and backward pass, finite gradients everywhere, padding invariance."""
+"""Every student config: forward and backward pass, finite gradients everywhere (dummy batches from each
+model's declared input spec, so point, range-Doppler and micro-Doppler students alike); padding invariance and
+empty frames for the students that read points."""
 
 from __future__ import annotations
 
@@ -10,6 +12,8 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 STUDENTS = sorted((Path(__file__).parents[2] / "conf" / "student").glob("*.yaml"))
+POINT_STUDENTS = [p for p in STUDENTS
+                  if "points" in instantiate(OmegaConf.load(p), num_classes=2, in_features=5).input_spec.shapes]
 
 
 @pytest.mark.parametrize("path", STUDENTS, ids=lambda p: p.stem)
@@ -25,7 +29,11 @@ def test_forward_backward_and_finite_gradients(path):
         assert torch.isfinite(p.grad).all(), name
 
 
-@pytest.mark.parametrize("path", STUDENTS, ids=lambda p: p.stem)
+def test_the_point_students_are_found():
+    assert {p.stem for p in POINT_STUDENTS} >= {"point_cnn", "pointnet_temporal"}
+
+
+@pytest.mark.parametrize("path", POINT_STUDENTS, ids=lambda p: p.stem)
 def test_padded_points_do_not_change_the_output(path):
     torch.manual_seed(1)
     model = instantiate(OmegaConf.load(path), num_classes=5, in_features=5).eval()
@@ -36,8 +44,9 @@ def test_padded_points_do_not_change_the_output(path):
         torch.testing.assert_close(model(batch), model(garbage))
 
 
-def test_empty_frames_are_handled():
-    model = instantiate(OmegaConf.load(STUDENTS[0]), num_classes=5, in_features=5).eval()
+@pytest.mark.parametrize("path", POINT_STUDENTS, ids=lambda p: p.stem)
+def test_empty_frames_are_handled(path):
+    model = instantiate(OmegaConf.load(path), num_classes=5, in_features=5).eval()
     batch = model.input_spec.dummy_batch(2, free=(6, 8))
     batch["mask"][:, 2] = False  # a frame without points
     with torch.no_grad():

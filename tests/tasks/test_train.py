@@ -46,7 +46,15 @@ def test_radhar_experiment_smoke(roots, tmp_path):
     assert (tmp_path / "run" / "config.yaml").is_file()
 
 
-@pytest.mark.parametrize("student", sorted(p.stem for p in (CONF / "student").glob("*.yaml")))
+def _reads_points_only(path: Path) -> bool:
+    from omegaconf import OmegaConf
+
+    model = instantiate(OmegaConf.load(path), num_classes=2, in_features=5)
+    return set(model.input_spec.shapes) <= {"points", "mask"}
+
+
+# RadHAR has point clouds only; the range-Doppler / micro-Doppler students train in the labeled-radar experiments.
+@pytest.mark.parametrize("student", sorted(p.stem for p in (CONF / "student").glob("*.yaml") if _reads_points_only(p)))
 def test_every_student_trains_in_smoke_mode(roots, tmp_path, student):
     metrics = train(compose_train(roots, tmp_path / student, f"student={student}", "baselines=[]"))
     assert 0.0 <= metrics["test/acc"] <= 1.0
