@@ -87,9 +87,15 @@ def wandering_path(rng: np.random.Generator, centre=(0.0, 0.0), speed: float = 1
     return path
 
 
-def sample_camera(path: Path, t: np.ndarray, offset_s: float = 0.0, noise_m: float = 0.0, rng=None) -> np.ndarray:
-    """Camera ground positions at camera timestamps ``t`` whose clock runs ``offset_s`` ahead of the radar's."""
-    g = path(np.asarray(t) - offset_s)
-    if noise_m:
-        g = g + rng.normal(0.0, noise_m, g.shape)
-    return g
+def offset_scene(offset_s: float, seed: int = 0, duration_s: float = 60.0, people: int = 3):
+    """Curved walks seen by both sensors: camera at 15 fps whose clock runs ``offset_s`` ahead, radar at
+    20 fps; 2 cm camera and 3 cm radar position noise."""
+    rng = np.random.default_rng(seed)
+    tc = np.arange(0.0, duration_s, 1 / CAMERA_FPS)
+    tr = np.arange(0.0, duration_s, 1 / RADAR_FPS)
+    cams, rads = [], []
+    for i in range(people):
+        path = wandering_path(rng, centre=rng.uniform(-3, 3, 2))
+        cams.append(CamTrack(i + 1, tc, path(tc - offset_s) + rng.normal(0, 0.02, (tc.size, 2)), one_hot(i % 4)))
+        rads.append((10 + i, tr, path(tr) + rng.normal(0, 0.03, (tr.size, 2)), velocity(path, tr)))
+    return radar_tracks(rads), camera_tracks(cams)

@@ -271,7 +271,9 @@ class CameraGrid:
 def camera_grid(camera: CameraTracks, offset_s: float = 0.0, max_gap_s: float = math.inf) -> CameraGrid:
     """Put the camera tracks on their frame-time grid (times shifted by ``−offset_s``).
 
-    The rows of each track must have strictly increasing times (the labeler checks this first).
+    Gaps inside a track up to ``max_gap_s`` are interpolated (0: none, as streaming needs: filling a
+    gap uses the row after it). The rows of each track must have strictly increasing times (the
+    labeler checks this first).
     """
     times = np.unique(camera.t) - offset_s
     ids = camera.track_ids()

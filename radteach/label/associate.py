@@ -49,7 +49,9 @@ spanning a step longer than ``max_gap_s`` (camera frames missing) are skipped.
    the ``n`` windows ending at or before it. Without, one window decides: offline the one centred on
    the frame (else the nearest-centred one containing the frame that assigned the track), streaming
    the one ending at the frame. Decisions can change along a track: a radar track may change partner
-   when tracks fragment or cross.
+   when tracks fragment or cross. With ``assign="hungarian"`` the decisions stay one-to-one per frame:
+   where the votes of two radar tracks pick the same camera track, only the stronger
+   (``agreement · quality``) is kept.
 
 `estimate_offset` finds a residual camera-minus-radar clock offset by maximising the mean correlation
 score of the assignment over a grid of trial offsets, with a parabolic refinement of the peak.
@@ -356,9 +358,18 @@ def _window_range(num_frames: int, n: int, streaming: bool) -> tuple[np.ndarray,
 
 
 def decide_frames(
-    assignments: WindowAssignments, num_frames: int, window: int, streaming: bool, smooth: bool
+    assignments: WindowAssignments,
+    num_frames: int,
+    window: int,
+    streaming: bool,
+    smooth: bool,
+    one_to_one: bool = False,
 ) -> FrameDecisions:
-    """Per (grid frame, radar track) decision from the window assignments (module docstring, step 5)."""
+    """Per (grid frame, radar track) decision from the window assignments (module docstring, step 5).
+
+    one_to_one: votes of different radar tracks may pick the same camera track at a frame; keep only
+        the decision with the largest ``agreement · quality`` there (the hungarian rule's promise).
+    """
     n = window
     W = num_frames - n + 1
     parts: dict[str, list[np.ndarray]] = {f: [] for f in FrameDecisions.__dataclass_fields__}
@@ -441,7 +452,14 @@ def decide_frames(
         parts["agreement"].append(agreement)
         parts["gated"].append(nmov == 0)
         parts["distance_m"].append(dsum / count)
-    return FrameDecisions(**{f: np.concatenate(v) for f, v in parts.items()})
+    out = FrameDecisions(**{f: np.concatenate(v) for f, v in parts.items()})
+    if one_to_one and len(out):
+        strength = out.agreement * out.quality
+        order = np.lexsort((-strength, out.camera, out.frame))
+        first = np.r_[True, (np.diff(out.frame[order]) != 0) | (np.diff(out.camera[order]) != 0)]
+        keep = np.sort(order[first])
+        out = FrameDecisions(**{f: getattr(out, f)[keep] for f in FrameDecisions.__dataclass_fields__})
+    return out
 
 
 @dataclass
@@ -466,7 +484,7 @@ def offset_score(radar: RadarTracks, camera: CameraTracks, offset_s: float, sett
     The assignment ignores ``min_abs_r`` (``threshold=False``) so that each trial offset is scored on
     the same pairs, not only on those that happen to pass the threshold. NaN if no window qualifies.
     """
-    grid = camera_grid(camera, offset_s, settings.max_gap_s)
+    grid = camera_grid(camera, offset_s, 0.0 if settings.streaming else settings.max_gap_s)
     ids, pos = align_radar(radar, grid.times, settings.streaming, settings.max_extrapolation_s, settings.max_gap_s)
     pairs = pair_windows(grid, ids, pos, settings)
     chosen = assign_windows(pairs, settings, threshold=False)

@@ -293,11 +293,13 @@ class Labeler:
         offset = estimate_offset(radar_tracks, camera, s, where) if s.estimate_offset else None
         offset_s = offset.offset_s if offset is not None else 0.0
 
-        grid = camera_grid(camera, offset_s, s.max_gap_s)
+        grid = camera_grid(camera, offset_s, 0.0 if s.streaming else s.max_gap_s)
         radar_ids, radar_pos = align_radar(radar_tracks, grid.times, s.streaming, s.max_extrapolation_s, s.max_gap_s)
         pairs = pair_windows(grid, radar_ids, radar_pos, s)
         chosen = assign_windows(pairs, s)
-        decisions = decide_frames(chosen, grid.times.size, s.window, s.streaming, s.smooth_windows)
+        decisions = decide_frames(
+            chosen, grid.times.size, s.window, s.streaming, s.smooth_windows, one_to_one=s.assign == "hungarian"
+        )
 
         rows = self._label_samples(radar_tracks, camera, offset_s, grid.times, radar_ids, grid.track_ids, decisions)
         return LabeledSet(
@@ -338,7 +340,8 @@ class Labeler:
         table[decisions.radar, decisions.frame] = np.arange(len(decisions))
         d = np.where(ok, table[m, np.clip(k, 0, K - 1)], -1)
         has = d >= 0
-        partner = np.where(has, camera_ids[decisions.camera[np.maximum(d, 0)]], -1)
+        partner = np.full(n, -1, np.int64)
+        partner[has] = camera_ids[decisions.camera[d[has]]]
 
         prob = np.full((n, C), np.nan)
         ground = np.full((n, 2), np.nan)

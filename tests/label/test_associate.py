@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from label_scenes import CAMERA_FPS, RADAR_FPS, CamTrack, camera_tracks, one_hot, radar_tracks, velocity, wandering_path
+from label_scenes import CAMERA_FPS, offset_scene
 from scipy.stats import pearsonr
 
 from radteach.label.associate import (
@@ -199,20 +199,6 @@ def test_refine_peak_finds_the_vertex_of_a_parabola():
     assert refine_peak(x, y, int(np.argmax(y))) == pytest.approx(0.137, abs=1e-9)
 
 
-def offset_scene(offset_s: float, seed: int = 0, duration_s: float = 60.0, people: int = 3):
-    """Curved walks seen by both sensors: camera at 15 fps whose clock runs ``offset_s`` ahead, radar at
-    20 fps; 2 cm camera and 3 cm radar position noise."""
-    rng = np.random.default_rng(seed)
-    tc = np.arange(0.0, duration_s, 1 / CAMERA_FPS)
-    tr = np.arange(0.0, duration_s, 1 / RADAR_FPS)
-    cams, rads = [], []
-    for i in range(people):
-        path = wandering_path(rng, centre=rng.uniform(-3, 3, 2))
-        cams.append(CamTrack(i + 1, tc, path(tc - offset_s) + rng.normal(0, 0.02, (tc.size, 2)), one_hot(i % 4)))
-        rads.append((10 + i, tr, path(tr) + rng.normal(0, 0.03, (tr.size, 2)), velocity(path, tr)))
-    return radar_tracks(rads), camera_tracks(cams)
-
-
 @pytest.mark.parametrize("true_offset", [0.2, -0.13])
 def test_a_known_clock_offset_is_recovered_within_one_camera_frame(true_offset):
     radar, camera = offset_scene(true_offset)
@@ -221,3 +207,21 @@ def test_a_known_clock_offset_is_recovered_within_one_camera_frame(true_offset):
     # The default search is ±0.5 s in camera-frame steps, and the curve peaks at the trial nearest the truth.
     assert est.offsets_s[0] == pytest.approx(-7 / 15) and est.offsets_s[-1] == pytest.approx(7 / 15)
     assert abs(est.offsets_s[np.nanargmax(est.scores)] - true_offset) <= 1.5 / CAMERA_FPS
+
+
+def test_one_to_one_keeps_the_stronger_of_two_radar_tracks_voting_for_one_camera_track():
+    # n = 3, 5 frames → windows 0..2. Radar 0: camera 0 in windows 0, 1 and camera 1 in window 2
+    # (quality 0.9); radar 1: camera 0 in window 2 (quality 0.6).
+    rows = assignments([(0, 0, 0, 0.9, 0.9), (1, 0, 0, 0.9, 0.9), (2, 1, 0, 0.9, 0.9), (2, 0, 1, 0.6, 0.6)])
+    free = decide_frames(rows, 5, 3, streaming=False, smooth=True)
+    strict = decide_frames(rows, 5, 3, streaming=False, smooth=True, one_to_one=True)
+
+    def at(dec, frame):
+        return sorted((int(m), int(c)) for m, c, f in zip(dec.radar, dec.camera, dec.frame, strict=True) if f == frame)
+
+    # Frame 3 is in windows 1 and 2: radar 0's vote ties 1:1, the tie goes to camera 0 (equal quality,
+    # lower index), strength agreement · quality = 1/2 · 0.9 = 0.45; radar 1 → camera 0 with 1 · 0.6.
+    assert at(free, 3) == [(0, 0), (1, 0)]
+    assert at(strict, 3) == [(1, 0)]
+    # Frame 4 is in window 2 only, which was one-to-one already.
+    assert at(free, 4) == at(strict, 4) == [(0, 1), (1, 0)]
