@@ -172,12 +172,51 @@ def _valid_windows(valid: np.ndarray, step_ok: np.ndarray, n: int) -> np.ndarray
     return frames & steps
 
 
+def _window_sums(x: np.ndarray, length: int) -> np.ndarray:
+    """Sums over every run of ``length`` entries along axis 1: ``[T, K, ...] → [T, K − length + 1, ...]``."""
+    cs = np.cumsum(x, axis=1)
+    cs = np.concatenate([np.zeros_like(cs[:, :1]), cs], axis=1)
+    return cs[:, length:] - cs[:, :-length]
+
+
+@dataclass
+class _TrackWindows:
+    """Per track and window: the centred positions and displacements and their window statistics."""
+
+    raw: np.ndarray  # [T, K, 2] positions, NaN → 0 (m)
+    disp: np.ndarray  # [T, K − 1, 2] displacements of the track-centred positions (m)
+    disp_sum: np.ndarray  # [T, W, 2] window sums of disp
+    disp_var: np.ndarray  # [T, W] Σ_a Σ_i (d_ai − d̄_a)² (m²)
+    motion: np.ndarray  # [T, W] `window_motion` (m/s)
+
+
+def _track_windows(pos: np.ndarray, n: int, duration: np.ndarray) -> _TrackWindows:
+    """Window statistics of tracks ``pos [T, K, 2]`` (NaN where absent) by running sums.
+
+    Positions are centred on each track's mean first, so the running sums stay small and exact to far
+    below any threshold; windows that include an absent frame are garbage and must be masked out.
+    """
+    m = n - 1
+    with np.errstate(invalid="ignore"):
+        centre = np.nanmean(np.where(np.isfinite(pos), pos, np.nan), axis=1, keepdims=True)
+    p = np.nan_to_num(pos - np.nan_to_num(centre))
+    d = np.diff(p, axis=1)
+    disp_sum = _window_sums(d, m)
+    disp_var = np.maximum(np.sum(_window_sums(d * d, m) - disp_sum**2 / m, axis=-1), 0.0)
+    pos_sum = _window_sums(p, n)
+    pos_var = np.maximum(np.sum(_window_sums(p * p, n) / n - (pos_sum / n) ** 2, axis=-1), 0.0)
+    motion = np.sqrt(12.0 * pos_var / (n * n - 1.0)) / (duration / m)
+    return _TrackWindows(np.nan_to_num(pos), d, disp_sum, disp_var, motion)
+
+
 def pair_windows(
     grid: CameraGrid, radar_ids: np.ndarray, radar_pos: np.ndarray, settings: LabelSettings
 ) -> PairWindows:
     """Correlation and distance of every camera/radar pair over every window where both are present.
 
     grid: camera tracks on the grid; radar_ids int64 [M], radar_pos float64 [M, K, 2] aligned to ``grid.times``.
+    The sums run over whole tracks (O(K) per pair, not O(K · n)); the result equals
+    `displacement_correlation`, `window_motion` and the mean distance applied to each window.
     """
     n = settings.window
     times = grid.times
@@ -187,34 +226,38 @@ def pair_windows(
                       np.zeros(0), np.zeros(0, bool), np.zeros(0))  # fmt: skip
     if K < n or grid.track_ids.size == 0 or len(radar_ids) == 0:
         return out
+    m = n - 1
     step_ok = np.diff(times) <= settings.max_gap_s
-    cam_valid = np.isfinite(grid.positions).all(axis=-1)  # [L, K]
-    rad_valid = np.isfinite(radar_pos).all(axis=-1)  # [M, K]
-    cam_win = _valid_windows(cam_valid, step_ok, n)  # [L, W]
-    rad_win = _valid_windows(rad_valid, step_ok, n)  # [M, W]
+    cam_win = _valid_windows(np.isfinite(grid.positions).all(axis=-1), step_ok, n)  # [L, W]
+    rad_win = _valid_windows(np.isfinite(radar_pos).all(axis=-1), step_ok, n)  # [M, W]
     both = cam_win.astype(np.int64) @ rad_win.T.astype(np.int64)  # [L, M], windows in common
+    duration = times[n - 1 :] - times[: K - n + 1]  # [W]
+    cam = _track_windows(grid.positions, n, duration)
+    rad = _track_windows(radar_pos, n, duration)
+    min_var = m * MIN_STEP_STD_M**2
     cols: dict[str, list[np.ndarray]] = {k: [] for k in ("start", "camera", "radar", "r", "moving", "distance_m")}
     for li, mi in zip(*np.nonzero(both), strict=True):
         starts = np.flatnonzero(cam_win[li] & rad_win[mi])
         lo, hi = starts[0], starts[-1] + n  # frames touched
-        cp = np.nan_to_num(grid.positions[li, lo:hi])
-        rp = np.nan_to_num(radar_pos[mi, lo:hi])
         idx = starts - lo
-        cw = sliding_window_view(cp, n, axis=0)[idx]  # [P, 2, n]
-        rw = sliding_window_view(rp, n, axis=0)[idx]
-        cw, rw = np.swapaxes(cw, -1, -2), np.swapaxes(rw, -1, -2)  # [P, n, 2]
-        corr = displacement_correlation(displacements(cw), displacements(rw), MIN_STEP_STD_M)
-        duration = times[starts + n - 1] - times[starts]
-        moving = (
-            corr.defined
-            & (window_motion(cw, duration) >= settings.min_motion_mps)
-            & (window_motion(rw, duration) >= settings.min_motion_mps)
+        prod = np.sum(cam.disp[li, lo : hi - 1] * rad.disp[mi, lo : hi - 1], axis=-1)
+        cross = (
+            _window_sums(prod[None], m)[0, idx] - np.sum(cam.disp_sum[li, starts] * rad.disp_sum[mi, starts], -1) / m
         )
-        dist = np.linalg.norm(cw - rw, axis=-1).mean(axis=-1)
+        var_c, var_r = cam.disp_var[li, starts], rad.disp_var[mi, starts]
+        defined = (var_c >= min_var) & (var_r >= min_var)
+        moving = (
+            defined
+            & (cam.motion[li, starts] >= settings.min_motion_mps)
+            & (rad.motion[mi, starts] >= settings.min_motion_mps)
+        )
+        r = np.where(moving, np.clip(cross / np.sqrt(np.where(moving, var_c * var_r, 1.0)), -1.0, 1.0), 0.0)
+        gap = np.linalg.norm(cam.raw[li, lo:hi] - rad.raw[mi, lo:hi], axis=-1)
+        dist = _window_sums(gap[None], n)[0, idx] / n
         cols["start"].append(starts)
         cols["camera"].append(np.full(starts.size, li, np.int64))
         cols["radar"].append(np.full(starts.size, mi, np.int64))
-        cols["r"].append(np.where(moving, corr.r, 0.0))
+        cols["r"].append(r)
         cols["moving"].append(moving)
         cols["distance_m"].append(dist)
     if cols["start"]:
@@ -294,6 +337,19 @@ def _assign_paper(
     return np.sort(order[first])
 
 
+def _local_index(group: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """Rank of each ``value`` among the distinct values of its ``group``: 0, 1, ... (int64, same shape)."""
+    order = np.lexsort((value, group))
+    g, v = group[order], value[order]
+    new_group = np.r_[True, g[1:] != g[:-1]]
+    new_value = new_group | np.r_[True, v[1:] != v[:-1]]
+    count = np.cumsum(new_value) - 1
+    first = count[np.flatnonzero(new_group)]
+    out = np.empty(group.size, np.int64)
+    out[order] = count - np.repeat(first, np.diff(np.r_[np.flatnonzero(new_group), group.size]))
+    return out
+
+
 def _assign_hungarian(pairs: PairWindows, cand: np.ndarray, cost: np.ndarray) -> np.ndarray:
     """Per window, the one-to-one matching of minimal total cost among the candidates (indices into cand)."""
     if cand.size == 0:
@@ -310,14 +366,14 @@ def _assign_hungarian(pairs: PairWindows, cand: np.ndarray, cost: np.ndarray) ->
     rows = np.flatnonzero(conflicted)
     if rows.size:
         rows = rows[np.argsort(start[rows], kind="stable")]
-        bounds = np.flatnonzero(np.diff(start[rows])) + 1
-        for group in np.split(rows, bounds):
-            cu, ci = np.unique(cam[group], return_inverse=True)
-            ru, ri = np.unique(rad[group], return_inverse=True)
-            matrix = np.full((cu.size, ru.size), _NOT_A_CANDIDATE)
-            index = np.full((cu.size, ru.size), -1, np.int64)
-            matrix[ci, ri] = cost[group]
-            index[ci, ri] = group
+        ci, ri = _local_index(start[rows], cam[rows]), _local_index(start[rows], rad[rows])
+        bounds = np.r_[0, np.flatnonzero(np.diff(start[rows])) + 1, rows.size]
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            gc, gr = ci[a:b], ri[a:b]
+            matrix = np.full((gc.max() + 1, gr.max() + 1), _NOT_A_CANDIDATE)
+            index = np.full(matrix.shape, -1, np.int64)
+            matrix[gc, gr] = cost[rows[a:b]]
+            index[gc, gr] = rows[a:b]
             r_idx, c_idx = linear_sum_assignment(matrix)
             keep = matrix[r_idx, c_idx] < _NOT_A_CANDIDATE
             chosen.append(index[r_idx[keep], c_idx[keep]])

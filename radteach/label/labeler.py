@@ -22,6 +22,7 @@ cannot be labeled and usually means a wrong path or a failed stage.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -155,6 +156,10 @@ class AssociationTable:
     def __len__(self) -> int:
         return len(self.radar_track_id)
 
+    def to_columns(self) -> dict[str, np.ndarray]:
+        """The table as a columnar dict (for ``np.savez``)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
 
 @dataclass
 class WindowTable:
@@ -179,6 +184,10 @@ class WindowTable:
 
     def __len__(self) -> int:
         return len(self.t_start)
+
+    def to_columns(self) -> dict[str, np.ndarray]:
+        """The table as a columnar dict (for ``np.savez``)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 _ROW_FIELDS = ("frame", "t", "track_id", "camera_track_id", "label", "prob", "confidence", "r", "gated", "distance_m")
@@ -207,6 +216,7 @@ class LabeledSet:
     associations: the association spans (`AssociationTable`).
     windows: the per-window assignment (`WindowTable`).
     where: the session.
+    settings: the `LabelSettings` used.
     """
 
     frame: np.ndarray

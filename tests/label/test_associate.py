@@ -17,6 +17,7 @@ from radteach.label.associate import (
     displacement_correlation,
     displacements,
     estimate_offset,
+    pair_windows,
     refine_peak,
     window_motion,
 )
@@ -225,3 +226,37 @@ def test_one_to_one_keeps_the_stronger_of_two_radar_tracks_voting_for_one_camera
     assert at(strict, 3) == [(1, 0)]
     # Frame 4 is in window 2 only, which was one-to-one already.
     assert at(free, 4) == at(strict, 4) == [(0, 1), (1, 0)]
+
+
+def test_pair_windows_equals_the_direct_formulas_on_every_window():
+    from radteach.label.align import CameraGrid
+
+    rng = np.random.default_rng(7)
+    K, n = 60, 7
+    times = np.arange(K) / CAMERA_FPS
+    cam = np.cumsum(rng.normal(0, 0.05, (2, K, 2)), axis=1) + [3.0, -2.0]
+    rad = cam[::-1] + rng.normal(0, 0.03, (2, K, 2))
+    cam[0, :10] = np.nan  # camera track 0 appears late, radar track 1 leaves early
+    rad[1, 45:] = np.nan
+    rad[0, 20:30] = [1.0, 1.0]  # radar track 0 stands still for a while
+    settings = LabelSettings(window=n, min_motion_mps=0.3)
+    pairs = pair_windows(CameraGrid(times, np.array([5, 6]), cam, 1 / CAMERA_FPS), np.array([8, 9]), rad, settings)
+    assert len(pairs) > 0
+    for s, li, mi, r, moving, dist in zip(pairs.start, pairs.camera, pairs.radar, pairs.r, pairs.moving,
+                                          pairs.distance_m, strict=True):  # fmt: skip
+        cw, rw = cam[li, s : s + n], rad[mi, s : s + n]
+        assert np.isfinite(cw).all() and np.isfinite(rw).all()
+        corr = displacement_correlation(displacements(cw), displacements(rw), 1e-6)
+        duration = times[s + n - 1] - times[s]
+        expect_moving = bool(corr.defined) and min(window_motion(cw, duration), window_motion(rw, duration)) >= 0.3
+        assert moving == expect_moving
+        assert r == pytest.approx(float(corr.r) if expect_moving else 0.0, abs=1e-9)
+        assert dist == pytest.approx(np.linalg.norm(cw - rw, axis=1).mean(), abs=1e-9)
+    # Every window where both tracks are present is listed once per pair.
+    for li in range(2):
+        for mi in range(2):
+            ok = np.isfinite(cam[li]).all(-1) & np.isfinite(rad[mi]).all(-1)
+            expected = [s for s in range(K - n + 1) if ok[s : s + n].all()]
+            got = pairs.start[(pairs.camera == li) & (pairs.radar == mi)].tolist()
+            assert got == expected
+    assert (~pairs.moving[pairs.radar == 0]).any()  # the still stretch is not "moving"

@@ -255,6 +255,9 @@ def test_labeled_set_rows_fields_and_tables():
         assert times.min() >= table.t_start[rows].min() - 1 / CAMERA_FPS
         assert times.max() <= table.t_end[rows].max() + 1 / CAMERA_FPS
     assert (table.num_frames > 0).all() and len(out.windows) > 0
+    assert set(table.to_columns()) == {f.name for f in dataclasses.fields(table)}
+    assert all(len(v) == len(table) for v in table.to_columns().values())
+    assert all(len(v) == len(out.windows) for v in out.windows.to_columns().values())
     np.testing.assert_allclose(out.windows.t_end - out.windows.t_start, (out.settings.window - 1) / CAMERA_FPS)
 
 
