@@ -105,6 +105,12 @@ class LabeledSession:
             raise DataFormatError(f"{where}: point_start / num_points do not have one entry per row ({n})")
 
 
+def needed_inputs(input_spec: Any) -> tuple[str, ...]:
+    """The `INPUTS` a student's `InputSpec` reads (``points`` for points / mask), for ``inputs=``."""
+    keys = set(input_spec.shapes)
+    return tuple(k for k in INPUTS if k in keys or (k == "points" and "mask" in keys))
+
+
 def as_session(entry: LabeledSession | Mapping[str, Any] | Sequence[Any]) -> LabeledSession:
     """A `LabeledSession` from itself, a dict of its fields or a tuple (frames, labels, probs, weights, session)."""
     if isinstance(entry, LabeledSession):

@@ -19,15 +19,16 @@ from radteach.models.point_students import PointNetTemporal
 DOPPLER_BANDS = 4
 
 
-def _conv_bn(c_in: int, c_out: int) -> list[nn.Module]:
-    return [nn.Conv2d(c_in, c_out, 3, padding=1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU()]
+def _conv_bn(c_in: int, c_out: int, stride: int = 1) -> list[nn.Module]:
+    return [nn.Conv2d(c_in, c_out, 3, stride=stride, padding=1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU()]
 
 
 class RangeDopplerCnn(nn.Module):
     """Per-frame 2D CNN over the range-Doppler crop, then temporal convolutions over the window.
 
-    Per frame ``[1, D, R]``: three conv–BN–ReLU blocks (max pooling after the first two), average
-    pooling to `DOPPLER_BANDS` Doppler bands × 1 range bin, a linear projection; over the window:
+    Per frame ``[1, D, R]``: three 3 × 3 conv–BN–ReLU blocks (the first two with stride 2: the CNN runs
+    on every frame of every window, so it must be cheap), average pooling to `DOPPLER_BANDS` Doppler
+    bands × 1 range bin, a linear projection; over the window:
     two 1D convolutions, mean and max pooling over time, a linear classifier.
     in_features: accepted for the common constructor and ignored (no point input).
     doppler_bins / range_bins: the crop's size, declared in ``input_spec`` (the network itself takes any).
@@ -37,7 +38,7 @@ class RangeDopplerCnn(nn.Module):
         self,
         num_classes: int,
         in_features: int = 5,
-        width: int = 16,
+        width: int = 8,
         doppler_bins: int = 64,
         range_bins: int = 16,
         dropout: float = 0.2,
@@ -46,11 +47,9 @@ class RangeDopplerCnn(nn.Module):
         self.input_spec = InputSpec({"rd": (-1, doppler_bins, range_bins)})
         c = width
         self.frame = nn.Sequential(
-            *_conv_bn(1, c), nn.MaxPool2d(2, ceil_mode=True),
-            *_conv_bn(c, 2 * c), nn.MaxPool2d(2, ceil_mode=True),
-            *_conv_bn(2 * c, 2 * c),
+            *_conv_bn(1, c, stride=2), *_conv_bn(c, 2 * c, stride=2), *_conv_bn(2 * c, 4 * c),
             nn.AdaptiveAvgPool2d((DOPPLER_BANDS, 1)), nn.Flatten(),
-            nn.Linear(2 * c * DOPPLER_BANDS, 4 * c), nn.ReLU(),
+            nn.Linear(4 * c * DOPPLER_BANDS, 4 * c), nn.ReLU(),
         )  # fmt: skip
         self.temporal = nn.Sequential(
             nn.Conv1d(4 * c, 4 * c, 3, padding=1, bias=False), nn.BatchNorm1d(4 * c), nn.ReLU(),
@@ -74,9 +73,9 @@ class RangeDopplerCnn(nn.Module):
 class MicroDopplerCnn(nn.Module):
     """The RCF paper's kind of micro-Doppler classifier: a 2D CNN over the spectrogram image.
 
-    ``spec`` ``[B, L, F]`` as a one-channel ``[L, F]`` image: four conv–BN–ReLU blocks (max pooling
-    after the first three), then mean and max over time and average pooling to `DOPPLER_BANDS`
-    velocity bands, a linear classifier. in_features: accepted and ignored.
+    ``spec`` ``[B, L, F]`` as a one-channel ``[L, F]`` image: four 3 × 3 conv–BN–ReLU blocks (the first
+    with stride 2, max pooling after the second and third), then mean and max over time and average
+    pooling to `DOPPLER_BANDS` velocity bands, a linear classifier. in_features: accepted and ignored.
     doppler_bins: F, declared in ``input_spec``.
     """
 
@@ -84,7 +83,7 @@ class MicroDopplerCnn(nn.Module):
         self,
         num_classes: int,
         in_features: int = 5,
-        width: int = 16,
+        width: int = 8,
         doppler_bins: int = 64,
         dropout: float = 0.2,
     ):
@@ -92,7 +91,7 @@ class MicroDopplerCnn(nn.Module):
         self.input_spec = InputSpec({"spec": (-1, doppler_bins)})
         c = width
         self.features = nn.Sequential(
-            *_conv_bn(1, c), nn.MaxPool2d(2, ceil_mode=True),
+            *_conv_bn(1, c, stride=2),
             *_conv_bn(c, 2 * c), nn.MaxPool2d(2, ceil_mode=True),
             *_conv_bn(2 * c, 4 * c), nn.MaxPool2d(2, ceil_mode=True),
             *_conv_bn(4 * c, 4 * c),

@@ -13,7 +13,13 @@ from hydra.utils import instantiate
 from labeled_frames import S, make_frames
 from omegaconf import OmegaConf
 
-from radteach.data.labeled import LabeledDataModule, LabeledSession, LabeledWindows, collate_labeled
+from radteach.data.labeled import (
+    LabeledDataModule,
+    LabeledSession,
+    LabeledWindows,
+    collate_labeled,
+    needed_inputs,
+)
 from radteach.errors import ConfigError, DataFormatError
 
 # Track 1: frames 0-5, a missing frame 6, frames 7-11; track 2: frames 2-9.
@@ -263,14 +269,17 @@ STUDENTS = sorted((Path(__file__).parents[2] / "conf" / "student").glob("*.yaml"
 @pytest.mark.parametrize("path", STUDENTS, ids=lambda p: p.stem)
 def test_batches_fit_every_students_input_spec(path):
     torch.manual_seed(0)
-    dm = _module(max_points=4)
-    model = instantiate(OmegaConf.load(path), num_classes=dm.num_classes, in_features=dm.num_features).eval()
+    model = instantiate(OmegaConf.load(path), num_classes=3, in_features=5).eval()
+    dm = _module(max_points=4, inputs=needed_inputs(model.input_spec))
     dm.check_inputs(model.input_spec)
     dm.setup("fit")
     batch = next(iter(dm.val_dataloader()))
     for key, shape in model.input_spec.shapes.items():
         have = tuple(batch[key].shape[1:])
         assert len(have) == len(shape) and all(s in (-1, h) for s, h in zip(shape, have, strict=True)), key
+    assert set(batch) - {"label", "weight", "meta"} == set(model.input_spec.shapes) | (
+        {"points", "mask"} if "points" in model.input_spec.shapes else set()
+    )
     with torch.no_grad():
         logits = model(batch)
     assert logits.shape == (len(batch["label"]), 3) and torch.isfinite(logits).all()
