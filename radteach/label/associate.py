@@ -25,11 +25,11 @@ spanning a step longer than ``max_gap_s`` (camera frames missing) are skipped.
    evenly spaced frames, about ``√12 · σ / D`` for someone standing with position noise σ. (The
    spread of the displacement steps, the denominator of r, is no measure of motion on real tracks:
    differencing doubles the noise variance, so a standing person's jitter looks like brisk walking,
-   while a steady walker's steps hardly vary.) A pair is *moving* when both tracks
-   move at least ``min_motion_mps`` and both displacement vectors have a spread of at least
-   ``MIN_STEP_STD_M`` (else r is undefined: never divided by ~0). If not, with ``still="gate"`` the
-   pair may still be associated by position (mean ground distance over the window within
-   ``max_distance_m``); with ``still="unlabeled"`` it is not a candidate.
+   while a steady walker's steps hardly vary.) A pair is *moving* when both tracks move at least
+   ``min_motion_mps`` and both displacement vectors have a spread of at least ``MIN_STEP_STD_M``
+   (else r is undefined: never divided by ~0). If not, with ``still="gate"`` the pair may still be
+   associated by position (mean ground distance over the window within ``max_distance_m``); with
+   ``still="unlabeled"`` it is not a candidate.
 4. **Assignment** per window (`assign_windows`):
    * ``assign="hungarian"`` (default): global one-to-one `scipy.optimize.linear_sum_assignment` over
      the candidates of the window. A correlated pair is a candidate when its score (r, or |r| with
