@@ -22,6 +22,10 @@ TASKS: dict[str, tuple[str, str]] = {
     "train": ("radteach.tasks.train:main", "train a student: train +exp=radhar data.train_root=... (Hydra)"),
     "convert-rosbag": ("radteach.tasks.convert:main",
                        "ROS1/ROS2 bag (TI point clouds + images) -> point-cloud session folder"),
+    "calibrate": ("radteach.tasks.calibrate:main",
+                  "checkerboard images -> camera intrinsics (camera block of calibration.json)"),
+    "evaluate-teacher": ("radteach.tasks.evaluate_teacher:main",
+                         "camera teacher vs simulator ground truth: AP50, PCK, activity accuracy (Hydra)"),
     "bench": ("radteach.bench:main", "throughput / memory benchmarks: bench dsp, bench sim"),
     "validate": ("radteach.tasks.validate:main", "check a session folder: files, schemas, timestamps, frame counts"),
 }
