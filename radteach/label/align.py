@@ -128,6 +128,16 @@ class RadarTracks:
         return cls(*(columns[name] for name in RADAR_COLUMNS), frame=frame, where=where)
 
     @classmethod
+    def from_table(cls, table: object, where: str) -> RadarTracks:
+        """From any object with the columns as attributes, e.g. `radteach.radar.track_frames.TrackFrames`."""
+        missing = [name for name in (*RADAR_COLUMNS, "frame") if not hasattr(table, name)]
+        if missing:
+            raise DataFormatError(
+                f"{where}: radar table lacks columns {missing}, expected {list(RADAR_COLUMNS)} + frame"
+            )
+        return cls(*(getattr(table, name) for name in RADAR_COLUMNS), frame=table.frame, where=where)
+
+    @classmethod
     def load(cls, path: str | Path) -> RadarTracks:
         """Read a ``tracks.npz`` written by ``python -m radteach dsp`` (data_schema/dsp_outputs.md)."""
         path = Path(path)

@@ -240,6 +240,36 @@ class LabeledSet:
     def __len__(self) -> int:
         return len(self.t)
 
+    def rows_for(self, frame: np.ndarray, track_id: np.ndarray) -> np.ndarray:
+        """int64 [Q]: this set's row of each (radar frame, track id) query, −1 where it has none."""
+        frame, track_id = np.asarray(frame, np.int64).reshape(-1), np.asarray(track_id, np.int64).reshape(-1)
+        out = np.full(frame.size, -1, np.int64)
+        if len(self) == 0 or frame.size == 0:
+            return out
+        lo_f = min(int(self.frame.min()), int(frame.min()))
+        lo_k = min(int(self.track_id.min()), int(track_id.min()))
+        span = max(int(self.track_id.max()), int(track_id.max())) - lo_k + 1
+        key = (self.frame - lo_f) * span + (self.track_id - lo_k)  # one integer per (frame, track id)
+        query = (frame - lo_f) * span + (track_id - lo_k)
+        order = np.argsort(key, kind="stable")
+        pos = np.clip(np.searchsorted(key[order], query), 0, key.size - 1)
+        hit = key[order][pos] == query
+        out[hit] = order[pos[hit]]
+        return out
+
+    def labels_for(self, frame: np.ndarray, track_id: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dense labels for a radar table (e.g. `TrackFrames` rows): (label int64 [Q], −1 where unlabeled;
+        prob float32 [Q, C], 0 where unlabeled; confidence float32 [Q], 0 where unlabeled)."""
+        rows = self.rows_for(frame, track_id)
+        has = rows >= 0
+        label = np.full(rows.size, -1, np.int64)
+        label[has] = self.label[rows[has]]
+        prob = np.zeros((rows.size, len(self.classes)), np.float32)
+        prob[has] = self.prob[rows[has]]
+        confidence = np.zeros(rows.size, np.float32)
+        confidence[has] = self.confidence[rows[has]]
+        return label, prob, confidence
+
     def to_columns(self) -> dict[str, np.ndarray]:
         """The per-sample rows as a columnar dict (for ``np.savez``), plus ``classes``."""
         return {**{k: getattr(self, k) for k in _ROW_FIELDS}, "classes": np.array(self.classes)}

@@ -261,6 +261,27 @@ def test_labeled_set_rows_fields_and_tables():
     np.testing.assert_allclose(out.windows.t_end - out.windows.t_start, (out.settings.window - 1) / CAMERA_FPS)
 
 
+def test_labels_for_a_radar_table_are_dense_with_minus_one_where_unlabeled():
+    radar, camera = scene(CROSSING)
+    late = camera.select(np.flatnonzero(camera.t >= 2.0))
+    out = Labeler().run(radar, late, "dense")
+    label, prob, confidence = out.labels_for(radar.frame, radar.track_id)
+    assert label.shape == (len(radar),) and prob.shape == (len(radar), len(CLASSES))
+    # By hand: a radar row is labeled iff (frame, track) is a row of the set, with that row's values.
+    index = {(f, m): i for i, (f, m) in enumerate(zip(out.frame.tolist(), out.track_id.tolist(), strict=True))}
+    for q, (f, m) in enumerate(zip(radar.frame.tolist(), radar.track_id.tolist(), strict=True)):
+        i = index.get((f, m))
+        if i is None:
+            assert label[q] == -1 and confidence[q] == 0 and not prob[q].any()
+        else:
+            assert label[q] == out.label[i] and confidence[q] == out.confidence[i]
+            np.testing.assert_array_equal(prob[q], out.prob[i])
+    assert (label == -1).any() and (label >= 0).any()
+    # A radar table object (such as TrackFrames) converts directly.
+    same = RadarTracks.from_table(radar, where="dense")
+    np.testing.assert_array_equal(same.frame, radar.frame)
+
+
 def test_radar_samples_beyond_the_camera_coverage_are_left_out():
     radar, camera = scene(CROSSING)
     late = camera.select(np.flatnonzero(camera.t >= 2.0))  # the camera starts 2 s late
