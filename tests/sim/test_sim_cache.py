@@ -1,0 +1,36 @@
+"""Cached simulated sessions: reused when the settings are equal, simulated anew when any changes."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from radteach.config import compose, to_settings
+from radteach.sim.cache import cached_sessions, session_key
+from radteach.sim.settings import EnvSettings, SimSettings
+
+
+def settings(*overrides: str) -> tuple[SimSettings, EnvSettings]:
+    cfg = compose("simulate", ["out=unused", "sim.duration_s=0.6", "sim.num_people=1", *overrides])
+    return to_settings(SimSettings, cfg.sim, "sim"), to_settings(EnvSettings, cfg.env, "env")
+
+
+def test_same_settings_reuse_the_session_and_a_change_makes_a_new_one(tmp_path):
+    sim, env = settings()
+    seen = []
+    first = cached_sessions(sim, env, [3], tmp_path, on_done=lambda p, cached: seen.append(cached))
+    assert (first[0] / "session.json").is_file() and seen == [False]
+    stamp = (first[0] / "session.json").stat().st_mtime_ns
+    again = cached_sessions(sim, env, [3], tmp_path, on_done=lambda p, cached: seen.append(cached))
+    assert again == first and seen == [False, True]
+    assert (first[0] / "session.json").stat().st_mtime_ns == stamp  # not rewritten
+    other = cached_sessions(dataclasses.replace(sim, duration_s=0.7), env, [3], tmp_path)
+    assert other[0] != first[0]
+    assert not any(p.name.startswith(".partial") for p in tmp_path.iterdir())
+
+
+def test_key_depends_on_seed_and_environment():
+    sim, env = settings()
+    _, far = settings("env=outdoor_far")
+    assert session_key(sim, env) != session_key(dataclasses.replace(sim, seed=1), env)
+    assert session_key(sim, env) != session_key(sim, far)
+    assert session_key(sim, env) == session_key(*settings())
