@@ -41,7 +41,8 @@ def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
         with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
             return hydra_compose(config_name=config_name, overrides=list(overrides or []))
     except (HydraException, OmegaConfBaseException) as exc:
-        first = str(exc).strip().splitlines()[0]
+        text = str(exc).strip() or str(exc.__cause__ or type(exc).__name__).strip()
+        first = text.splitlines()[0] if text else type(exc).__name__
         raise ConfigError(f"config '{config_name}' with overrides {overrides or []}: {first}") from None
 
 

@@ -5,13 +5,13 @@
 # tracks by correlation, trains the student on the camera's labels and, beside it, on ground truth,
 # and tests both on held-out sessions against ground truth. Splits are by session, 60/20/20.
 defaults:
-  - override /student: pointnet_temporal
-  - override /data: null
   - /sim: default
   - /env: indoor_normal
   - /radar: default
   - /teacher: default
   - /label: default
+  - override /student: pointnet_temporal
+  - override /data: null
   - _self_
 
 job: radteach.tasks.har_indoor.har_indoor
@@ -37,7 +37,7 @@ windows:
 system:
   use_weights: false         # weight each sample's loss by the teacher's confidence
   target: hard               # hard (teacher's arg-max) or soft (its probabilities)
-cache_dir: ${oc.env:RADTEACH_CACHE,~/.cache/radteach}
+cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}
 workers: 2                   # processes for simulation and per-session DSP + teacher + labeler
 threads_per_worker: 1
 trainer:

@@ -1,0 +1,84 @@
+"""`train +exp=teacher_synth`: train radteach's default camera teacher on simulator renders.
+
+Simulates (or reuses from the cache) training and validation sessions in the normal-light
+environments, then trains the three synthetic networks one after the other: the person detector
+(`TinyCenterNet`), the pose network (`TinyPoseNet`) and the activity network. The renders' ground
+truth is the training target here, as COCO's annotations are for a pretrained detector; evaluation
+sessions (`evaluate-teacher`, seeds from 9000) and the experiments' sessions (seeds from 0) are never
+among them. Writes ``weights/teacher_detector.pt``, ``weights/teacher_pose.pt`` and
+``weights/teacher_activity.pt`` into the run folder (copy them into ``radteach/weights/`` to make
+them the shipped default) and ``metrics.json`` with each network's validation figures.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from radteach.config import config_dir, to_settings
+from radteach.tasks.common import simulated_sessions
+from radteach.tasks.train import run_folder
+
+
+def _frames(path) -> tuple[np.ndarray, object, object]:
+    from radteach.eval.camera_truth import camera_truth
+    from radteach.io.session import load_ground_truth, load_session
+
+    session = load_session(path)
+    frames = np.stack([img for _, _, img in session.iter_camera_frames()])
+    return frames, camera_truth(session, load_ground_truth(session)), session
+
+
+def teacher_synth(cfg: DictConfig) -> dict[str, float]:
+    """The job function named by ``exp/teacher_synth.yaml`` (called by `tasks.train.train`)."""
+    from radteach.camera.train_activity import ActivityTrainSettings, train_activity
+    from radteach.camera.train_synthetic import DetectorTrainSettings, PoseTrainSettings, train_detector, train_pose
+    from radteach.data.teacher_frames import stack_sessions
+    from radteach.eval.activity_data import sequences_from_truth
+
+    out = run_folder(cfg)
+    weights = out / "weights"
+    weights.mkdir(parents=True, exist_ok=True)
+    ts = cfg.teacher_synth
+    train_paths, val_paths = [], []
+    for env_name in ts.envs:
+        env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
+        first = int(ts.first_seed)
+        seeds = list(range(first, first + int(ts.train_sessions_per_env) + int(ts.val_sessions_per_env)))
+        paths = simulated_sessions(cfg, seeds, env=env)
+        train_paths += paths[: int(ts.train_sessions_per_env)]
+        val_paths += paths[int(ts.train_sessions_per_env) :]
+    train_items = [_frames(p) for p in train_paths]
+    val_items = [_frames(p) for p in val_paths]
+    frames, targets, frame_session = stack_sessions([(f, t) for f, t, _ in train_items])
+    val = stack_sessions([(f, t) for f, t, _ in val_items])[:2] if val_items else None
+
+    metrics: dict[str, float] = {}
+    det = to_settings(DetectorTrainSettings, ts.detector, "teacher_synth.detector")
+    metrics.update(
+        {
+            f"detector/{k}": v
+            for k, v in train_detector(
+                frames, targets, weights / "teacher_detector.pt", det, val=val, frame_session=frame_session
+            ).items()
+        }
+    )
+    pose = to_settings(PoseTrainSettings, ts.pose, "teacher_synth.pose")
+    metrics.update(
+        {f"pose/{k}": v for k, v in train_pose(frames, targets, weights / "teacher_pose.pt", pose, val=val).items()}
+    )
+    del frames
+    seq = lambda items: [
+        s
+        for _, truth, session in items  # noqa: E731
+        for s in sequences_from_truth(truth, session.calibration, session.name)
+    ]
+    act = to_settings(ActivityTrainSettings, ts.activity, "teacher_synth.activity")
+    result = train_activity(seq(train_items), seq(val_items) or None, weights / "teacher_activity.pt", act)
+    metrics.update({k: float(v) for k, v in result.items() if isinstance(v, int | float)})
+    metrics["sessions/train"] = float(len(train_paths))
+    metrics["sessions/val"] = float(len(val_paths))
+    for k, v in sorted(metrics.items()):
+        print(f"{k:36s} {v:.4f}")
+    print(f"weights -> {weights} (copy into radteach/weights/ to ship them)")
+    return metrics
