@@ -8,6 +8,7 @@ import sys
 PARTS = {
     "dsp": ("radteach.bench.dsp", "radar front end stages and whole chain, one thread"),
     "sim": ("radteach.bench.sim", "simulator: radar ADC frames/s (3 people) and camera frames/s, one thread"),
+    "teacher": ("radteach.bench.teacher", "camera teacher frames/s at 320x240 (detector, pose, tracker, activity)"),
     "radhar": ("radteach.bench.radhar", "RadHAR root: parse seconds cold (fresh cache) and warm, voxels/window"),
 }
 
