@@ -47,14 +47,16 @@ def _simulate_one(sim: SimSettings, env: EnvSettings, final: str) -> str:
 
     cv2.setNumThreads(1)
     final_path = Path(final)
-    partial = final_path.with_name(f".partial-{final_path.name}-{os.getpid()}")
-    if partial.exists():
-        shutil.rmtree(partial)
-    simulate_session(sim, env, partial)
+    # Written inside a private folder under its final name (the session's name), then moved.
+    scratch = final_path.with_name(f".partial-{final_path.name}-{os.getpid()}")
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    simulate_session(sim, env, scratch / final_path.name)
     try:
-        partial.rename(final_path)
+        (scratch / final_path.name).rename(final_path)
     except OSError:  # another process finished the same session first
-        shutil.rmtree(partial, ignore_errors=True)
+        pass
+    shutil.rmtree(scratch, ignore_errors=True)
     return final
 
 
