@@ -1,0 +1,65 @@
+"""The camera-labeled radar experiment: session splits, and the whole job in a tiny smoke mode."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from radteach.config import compose
+from radteach.errors import ConfigError
+from radteach.tasks.har_indoor import split_sessions
+from radteach.tasks.train import train
+
+KEYS = (
+    "test/camera_acc",
+    "test/radar_acc",
+    "test/radar_gt_acc",
+    "test/similarity",
+    "label/assoc_precision",
+    "label/assoc_recall",
+    "label/label_acc",
+    "label/coverage",
+    "label_paper/label_acc",
+)
+
+
+def test_split_is_by_session_disjoint_and_60_20_20():
+    train_i, val_i, test_i = split_sessions(10, [0.6, 0.2, 0.2], seed=0)
+    assert (len(train_i), len(val_i), len(test_i)) == (6, 2, 2)
+    assert sorted(np.concatenate([train_i, val_i, test_i]).tolist()) == list(range(10))
+    other = split_sessions(10, [0.6, 0.2, 0.2], seed=1)
+    assert any(not np.array_equal(a, b) for a, b in zip((train_i, val_i, test_i), other, strict=True))
+    assert all(len(part) >= 1 for part in split_sessions(3, [0.6, 0.2, 0.2], seed=0))
+    with pytest.raises(ConfigError, match="sessions.count"):
+        split_sessions(2, [0.6, 0.2, 0.2], seed=0)
+
+
+def smoke(tmp_path, *overrides: str):
+    return compose(
+        "train",
+        [
+            "+exp=har_indoor",
+            "+debug=fast",
+            "sessions.count=3",
+            "sim.duration_s=4",
+            f"cache_dir={tmp_path / 'cache'}",
+            f"out={tmp_path / 'run'}",
+            "logger=csv",
+            "workers=1",
+            *overrides,
+        ],
+    )
+
+
+@pytest.mark.slow
+def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
+    metrics = train(smoke(tmp_path))
+    for key in KEYS:
+        assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
+    assert metrics["test/similarity"] == pytest.approx(1 - abs(metrics["test/camera_acc"] - metrics["test/radar_acc"]))
+    saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert saved["sessions/train"] + saved["sessions/val"] + saved["sessions/test"] == 3
+    assert (tmp_path / "run" / "confusion_radar_test.png").is_file()
+    assert len(list((tmp_path / "cache" / "prepared").iterdir())) == 3

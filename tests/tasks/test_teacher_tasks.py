@@ -1,0 +1,91 @@
+"""The teacher's tasks in smoke mode: evaluate-teacher, train +exp=teacher_synth, and label."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from radteach.config import compose
+from radteach.errors import ConfigError
+from radteach.models.weights import load_weights
+from radteach.tasks.evaluate_teacher import evaluate_teacher
+from radteach.tasks.label import label_session
+from radteach.tasks.simulate import simulate
+from radteach.tasks.train import train
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    out = tmp_path_factory.mktemp("teacher") / "s"
+    return simulate(
+        compose("simulate", [f"out={out}", "sim.seed=9500", "sim.duration_s=3", "sim.num_people=2"]), progress=False
+    )
+
+
+def test_evaluate_teacher_smoke(tmp_path):
+    cfg = compose(
+        "evaluate_teacher",
+        [
+            f"out={tmp_path / 'run'}",
+            f"cache_dir={tmp_path / 'cache'}",
+            "seeds=[9001]",
+            "sim.duration_s=2",
+            "workers=1",
+            "examples=1",
+        ],
+    )
+    metrics = evaluate_teacher(cfg, progress=False)
+    for key in ("teacher/det_ap50", "teacher/pose_pck", "teacher/act_acc", "teacher/coverage"):
+        assert 0.0 <= metrics[key] <= 1.0, key
+    assert (tmp_path / "run" / "confusion_activity.png").is_file()
+    assert (tmp_path / "run" / "example_0.png").is_file()
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text()) == pytest.approx(metrics, nan_ok=True)
+
+
+@pytest.mark.slow
+def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
+    cfg = compose(
+        "train",
+        [
+            "+exp=teacher_synth",
+            f"out={tmp_path / 'run'}",
+            f"cache_dir={tmp_path / 'cache'}",
+            "workers=1",
+            "teacher_synth.envs=[indoor_normal]",
+            "teacher_synth.train_sessions_per_env=1",
+            "teacher_synth.val_sessions_per_env=1",
+            "sim.duration_s=2",
+            "+teacher_synth.detector.epochs=1",
+            "+teacher_synth.detector.samples_per_epoch=8",
+            "+teacher_synth.pose.epochs=1",
+            "+teacher_synth.pose.samples_per_epoch=16",
+            "+teacher_synth.activity.epochs=1",
+            "+teacher_synth.activity.epoch_windows=64",
+            "+teacher_synth.activity.workers=0",
+        ],
+    )
+    metrics = train(cfg)
+    assert metrics["sessions/train"] == 1
+    for name in ("teacher_detector", "teacher_pose", "teacher_activity"):
+        model, _ = load_weights(tmp_path / "run" / "weights" / f"{name}.pt", name, "made by the test")
+        assert sum(p.numel() for p in model.parameters()) > 0
+
+
+def test_label_task_writes_the_labeled_folder_and_refuses_to_overwrite(session, tmp_path):
+    cfg = compose("label_session", [f"session={session}", f"out={tmp_path / 'lab'}"])
+    result = label_session(cfg, progress=False)
+    for name in (
+        "track_frames.npz",
+        "camera_tracks.npz",
+        "labels.npz",
+        "associations.npz",
+        "summary.json",
+        "association.png",
+        "metrics.json",
+    ):
+        assert (tmp_path / "lab" / name).is_file(), name
+    summary = json.loads((tmp_path / "lab" / "summary.json").read_text())
+    assert summary["labeled_rows"] == result["labeled_rows"] <= summary["radar_track_frames"]
+    with pytest.raises(ConfigError, match="not empty"):
+        label_session(cfg, progress=False)
