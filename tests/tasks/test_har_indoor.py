@@ -63,3 +63,31 @@ def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
     assert saved["sessions/train"] + saved["sessions/val"] + saved["sessions/test"] == 3
     assert (tmp_path / "run" / "confusion_radar_test.png").is_file()
     assert len(list((tmp_path / "cache" / "prepared").iterdir())) == 3
+
+
+@pytest.mark.slow
+def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "sweep"
+    cmd = [
+        sys.executable,
+        "-m",
+        "radteach",
+        "train",
+        "+exp=env_sweep",
+        "+debug=fast",
+        "sessions.count=3",
+        "sim.duration_s=3",
+        f"cache_dir={tmp_path / 'cache'}",
+        "logger=csv",
+        "workers=1",
+        "hydra.sweeper.params.env=outdoor_near",
+        "hydra.sweeper.params.seed=0",
+        f"hydra.sweep.dir={sweep}",
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "| outdoor_near | 1 |" in (sweep / "paper_tables.md").read_text()
+    assert (sweep / "figure8.png").is_file()

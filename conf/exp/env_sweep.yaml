@@ -1,0 +1,18 @@
+# @package _global_
+# The seed paper's Figure 8 / Table 4: har_indoor in every environment, 3 seeds each, one command:
+# `python -m radteach train +exp=env_sweep`. Each seed re-splits the sessions and re-initialises the
+# students. At the end radteach.eval.sweep_table.SweepTable writes paper_tables.md and figure8.png
+# into the sweep folder (multirun/train/<date>/<time>/).
+defaults:
+  - har_indoor
+  - _self_
+
+hydra:
+  mode: MULTIRUN
+  sweeper:
+    params:
+      env: indoor_normal,indoor_lowlight,outdoor_near,outdoor_far
+      seed: 0,1,2
+  callbacks:
+    sweep_table:
+      _target_: radteach.eval.sweep_table.SweepTable
