@@ -67,11 +67,11 @@ class WindowSettings:
     line_thickness: limb lines (px).
     """
 
-    window: int = 16
-    window_s: float = 1.6
+    window: int = 20
+    window_s: float = 2.0
     score_min: float = 0.2
     image_size: int = 64
-    image_channels: int = 8
+    image_channels: int = 10
     image_extent: float = 1.3
     line_thickness: int = 1
 
@@ -305,14 +305,16 @@ class ActivityClassifier:
 
     weights: a weights file (a bare name is looked up in ``radteach/weights/``) written by
         `radteach.camera.train_activity.train_activity`; it holds the network and the window settings
-        it was trained with. window / window_s: None, or the trained values (a different one is a
-        ConfigError: the network only knows the windows it was trained on).
+        it was trained with. Shipped: ``teacher_activity_temporal.pt`` (`KeypointTemporalNet`, the
+        default: the better one on held-out sessions) and ``teacher_activity.pt`` (`SkeletonImageCnn`,
+        the seed paper's skeleton-image CNN). window / window_s: None, or the trained values (a
+        different one is a ConfigError: the network only knows the windows it was trained on).
     batch_size: windows per network call. fps: the frame rate assumed when ``classify`` gets no times.
     """
 
     def __init__(
         self,
-        weights: str | Path = "teacher_activity.pt",
+        weights: str | Path = "teacher_activity_temporal.pt",
         window: int | None = None,
         window_s: float | None = None,
         batch_size: int = 256,

@@ -10,6 +10,13 @@ window settings and class names that `radteach.camera.activity.ActivityClassifie
 Two options (``settings.model``): ``skeleton_cnn`` (`SkeletonImageCnn` on skeleton images + motion,
 the seed paper's approach) and ``temporal`` (`KeypointTemporalNet` on keypoint sequences, ``net.kind``
 ``cnn`` or ``gru``).
+
+The shipped weights were made from the simulator's kinematics (no rendering needed) with::
+
+    from radteach.eval.activity_data import synthetic_activity_data
+    train, val = synthetic_activity_data()  # seeds: activity_data.TRAIN_SEEDS / VAL_SEEDS
+    train_activity(train, val, "radteach/weights/teacher_activity_temporal.pt", ActivityTrainSettings(model="temporal"))
+    train_activity(train, val, "radteach/weights/teacher_activity.pt", ActivityTrainSettings(model="skeleton_cnn"))
 """
 
 from __future__ import annotations
@@ -59,7 +66,7 @@ class ActivityTrainSettings:
     augment: dict[str, Any] = field(default_factory=dict)
     classes: list[str] = field(default_factory=lambda: list(CLASSES))
     epochs: int = 12
-    epoch_windows: int | None = 12000
+    epoch_windows: int | None = 10000
     batch_size: int = 128
     lr: float = 3e-3
     weight_decay: float = 1e-4

@@ -94,7 +94,7 @@ class AugmentSettings:
     outlier: float = 0.01
     swap: float = 0.02
     score_noise: float = 0.1
-    score_scale: list[float] = field(default_factory=lambda: [0.6, 1.0])
+    score_scale: list[float] = field(default_factory=lambda: [0.4, 1.0])
     box_jitter: float = 0.03
     miss_frame: float = 0.05
     flip: float = 0.5

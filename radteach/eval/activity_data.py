@@ -11,7 +11,9 @@ errors as inference.
 `simulated_sequences` builds the same truth for simulator seeds without rendering the video or
 synthesising the radar (plan the people, the camera clock, the calibration, then `camera_truth`), about
 0.5 s a 20 s session; its people are exactly those of `simulate_session` with the same settings.
-`evaluate_activity` runs an activity model per sequence, optionally on corrupted keypoints.
+`synthetic_activity_data` gives the training and validation sequences of the shipped activity weights
+(`TRAIN_SEEDS`, `VAL_SEEDS`). `evaluate_activity` runs an activity model per sequence, optionally on
+corrupted keypoints.
 """
 
 from __future__ import annotations
@@ -117,6 +119,42 @@ def simulated_sequences(
             if on_done is not None:
                 on_done(k)
     return out
+
+
+# Kinematics-only seeds of the shipped activity weights: per training environment a seed range of its own
+# (one seed gives every environment the same scripts), none among the evaluation seeds (2000+, 9000+).
+TRAIN_SEEDS: dict[str, range] = {
+    "indoor_normal": range(1000, 1040),
+    "outdoor_near": range(1100, 1120),
+    "outdoor_far": range(1200, 1220),
+}
+VAL_SEEDS: dict[str, range] = {"indoor_normal": range(2000, 2020)}
+
+
+def synthetic_activity_data(
+    train_seeds: dict[str, Sequence[int]] | None = None,
+    val_seeds: dict[str, Sequence[int]] | None = None,
+    overrides: Sequence[str] = (),
+) -> tuple[list[ActivitySequence], list[ActivitySequence]]:
+    """(train, val) sequences of the simulator's default settings per environment (`simulated_sequences`).
+
+    train_seeds / val_seeds: environment name → seeds (default `TRAIN_SEEDS` / `VAL_SEEDS`).
+    overrides: Hydra overrides of the ``simulate`` config (e.g. ``sim.num_people=2``).
+    """
+    from radteach.config import compose, to_settings
+
+    def build(seeds: dict[str, Sequence[int]]) -> list[ActivitySequence]:
+        out: list[ActivitySequence] = []
+        for env_name, env_seeds in seeds.items():
+            cfg = compose("simulate", [f"env={env_name}", "out=unused", *overrides])
+            sim = to_settings(SimSettings, cfg.sim, "sim")
+            env = to_settings(EnvSettings, cfg.env, "env")
+            out += simulated_sequences(sim, [env], list(env_seeds))
+        return out
+
+    return build(TRAIN_SEEDS if train_seeds is None else train_seeds), build(
+        VAL_SEEDS if val_seeds is None else val_seeds
+    )
 
 
 @dataclass

@@ -51,7 +51,7 @@ class SkeletonImageCnn(nn.Module):
     def __init__(
         self,
         num_classes: int = 4,
-        in_channels: int = 8,
+        in_channels: int = 10,
         image_size: int = 64,
         motion_features: int = 9,
         width: int = 16,
