@@ -9,6 +9,7 @@ PARTS = {
     "dsp": ("radteach.bench.dsp", "radar front end stages and whole chain, one thread"),
     "sim": ("radteach.bench.sim", "simulator: radar ADC frames/s (3 people) and camera frames/s, one thread"),
     "teacher": ("radteach.bench.teacher", "camera teacher frames/s at 320x240 (detector, pose, tracker, activity)"),
+    "label": ("radteach.bench.label", "labeler samples/s, and of the whole DSP + teacher + labeler chain"),
     "radhar": ("radteach.bench.radhar", "RadHAR root: parse seconds cold (fresh cache) and warm, voxels/window"),
 }
 
