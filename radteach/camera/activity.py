@@ -305,16 +305,16 @@ class ActivityClassifier:
 
     weights: a weights file (a bare name is looked up in ``radteach/weights/``) written by
         `radteach.camera.train_activity.train_activity`; it holds the network and the window settings
-        it was trained with. Shipped: ``teacher_activity_temporal.pt`` (`KeypointTemporalNet`, the
-        default: the better one on held-out sessions) and ``teacher_activity.pt`` (`SkeletonImageCnn`,
-        the seed paper's skeleton-image CNN). window / window_s: None, or the trained values (a
+        it was trained with. Shipped: ``teacher_activity.pt`` (`KeypointTemporalNet`, the default: the
+        better one on held-out sessions) and ``teacher_activity_skeleton.pt`` (`SkeletonImageCnn`, the
+        seed paper's skeleton-image CNN). window / window_s: None, or the trained values (a
         different one is a ConfigError: the network only knows the windows it was trained on).
     batch_size: windows per network call. fps: the frame rate assumed when ``classify`` gets no times.
     """
 
     def __init__(
         self,
-        weights: str | Path = "teacher_activity_temporal.pt",
+        weights: str | Path = "teacher_activity.pt",
         window: int | None = None,
         window_s: float | None = None,
         batch_size: int = 256,

@@ -7,16 +7,18 @@ task calls it with sequences built from its training sessions): windows and augm
 limit, then the EMA network saved with `radteach.models.weights.save_weights` together with the
 window settings and class names that `radteach.camera.activity.ActivityClassifier` needs.
 
-Two options (``settings.model``): ``skeleton_cnn`` (`SkeletonImageCnn` on skeleton images + motion,
-the seed paper's approach) and ``temporal`` (`KeypointTemporalNet` on keypoint sequences, ``net.kind``
-``cnn`` or ``gru``).
+Two options (``settings.model``): ``temporal`` (`KeypointTemporalNet` on keypoint sequences,
+``net.kind`` ``cnn`` or ``gru``; the default, chosen on held-out sessions) and ``skeleton_cnn``
+(`SkeletonImageCnn` on skeleton images + motion, the seed paper's approach; slower to train: use
+``epochs=8, epoch_windows=8000`` to stay inside the time limit on two busy cores).
 
 The shipped weights were made from the simulator's kinematics (no rendering needed) with::
 
     from radteach.eval.activity_data import synthetic_activity_data
     train, val = synthetic_activity_data()  # seeds: activity_data.TRAIN_SEEDS / VAL_SEEDS
-    train_activity(train, val, "radteach/weights/teacher_activity_temporal.pt", ActivityTrainSettings(model="temporal"))
-    train_activity(train, val, "radteach/weights/teacher_activity.pt", ActivityTrainSettings(model="skeleton_cnn"))
+    train_activity(train, val, "radteach/weights/teacher_activity.pt", ActivityTrainSettings())
+    train_activity(train, val, "radteach/weights/teacher_activity_skeleton.pt",
+                   ActivityTrainSettings(model="skeleton_cnn", epochs=8, epoch_windows=8000))
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ MODELS = ("skeleton_cnn", "temporal")
 class ActivityTrainSettings:
     """Settings of `train_activity` (config ``activity`` of the teacher_synth experiment).
 
-    model: ``skeleton_cnn`` or ``temporal``. net: extra constructor kwargs of the network (e.g.
+    model: ``temporal`` or ``skeleton_cnn``. net: extra constructor kwargs of the network (e.g.
     ``width`` of SkeletonImageCnn; ``kind``, ``hidden``, ``layers`` of KeypointTemporalNet).
     window: `WindowSettings` fields. augment: `AugmentSettings` fields. classes: the class names.
     epochs: passes; epoch_windows: windows drawn per epoch (None: all, once each).
@@ -60,7 +62,7 @@ class ActivityTrainSettings:
     trains; 0 draws them in the training process). seed: everything.
     """
 
-    model: str = "skeleton_cnn"
+    model: str = "temporal"
     net: dict[str, Any] = field(default_factory=dict)
     window: dict[str, Any] = field(default_factory=dict)
     augment: dict[str, Any] = field(default_factory=dict)

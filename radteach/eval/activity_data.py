@@ -122,11 +122,12 @@ def simulated_sequences(
 
 
 # Kinematics-only seeds of the shipped activity weights: per training environment a seed range of its own
-# (one seed gives every environment the same scripts), none among the evaluation seeds (2000+, 9000+).
+# (one seed gives every environment the same scripts), none among teacher_synth's rendered sessions
+# (1000 ..), the evaluation sessions (9000 ..), the experiments' (0 ..) or VAL_SEEDS.
 TRAIN_SEEDS: dict[str, range] = {
-    "indoor_normal": range(1000, 1040),
-    "outdoor_near": range(1100, 1120),
-    "outdoor_far": range(1200, 1220),
+    "indoor_normal": range(1100, 1140),
+    "outdoor_near": range(1200, 1220),
+    "outdoor_far": range(1300, 1320),
 }
 VAL_SEEDS: dict[str, range] = {"indoor_normal": range(2000, 2020)}
 

@@ -189,7 +189,7 @@ def test_a_window_other_than_the_trained_one_is_refused(tmp_path):
 # ---------------------------------------------------------------- the shipped weights
 
 SHIPPED = [
-    name for name in ("teacher_activity.pt", "teacher_activity_temporal.pt") if (PACKAGE_WEIGHTS / name).is_file()
+    name for name in ("teacher_activity.pt", "teacher_activity_skeleton.pt") if (PACKAGE_WEIGHTS / name).is_file()
 ]
 
 
