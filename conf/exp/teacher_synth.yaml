@@ -13,6 +13,8 @@ teacher_synth:
   first_seed: 1000           # training sessions use seeds first_seed ..; experiments use 0 .., evaluation 9000 ..
   train_sessions_per_env: 4
   val_sessions_per_env: 1
+  kinematic_sessions_per_env: 20   # extra, renderless sessions (truth only) for the activity network
+  kinematic_seed_offset: 100       # their seeds: first_seed + offset * (env index + 1) ..
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
   pose: {}                   # radteach.camera.train_synthetic.PoseTrainSettings
   activity: {}               # radteach.camera.train_activity.ActivityTrainSettings

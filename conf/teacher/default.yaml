@@ -3,7 +3,7 @@
 defaults:
   - detector: synthetic
   - pose: synthetic
-  - activity: skeleton_cnn
+  - activity: temporal
   - _self_
 batch_size: 8                # frames per detector / pose batch
 min_track_frames: 8          # shorter camera tracks are dropped (flicker, false alarms)

@@ -34,7 +34,8 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
     from radteach.camera.train_activity import ActivityTrainSettings, train_activity
     from radteach.camera.train_synthetic import DetectorTrainSettings, PoseTrainSettings, train_detector, train_pose
     from radteach.data.teacher_frames import stack_sessions
-    from radteach.eval.activity_data import sequences_from_truth
+    from radteach.eval.activity_data import sequences_from_truth, simulated_sequences
+    from radteach.sim.settings import EnvSettings, SimSettings
 
     out = run_folder(cfg)
     weights = out / "weights"
@@ -68,13 +69,22 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
         {f"pose/{k}": v for k, v in train_pose(frames, targets, weights / "teacher_pose.pt", pose, val=val).items()}
     )
     del frames
-    seq = lambda items: [
-        s
-        for _, truth, session in items  # noqa: E731
-        for s in sequences_from_truth(truth, session.calibration, session.name)
-    ]
+
+    def sequences(items) -> list:
+        return [s for _, truth, sess in items for s in sequences_from_truth(truth, sess.calibration, sess.name)]
+
+    # The activity network needs far more people than the rendered sessions hold: the same simulator's
+    # motion and camera geometry without rendering (`kinematic_truth`) gives them in a fraction of the time.
+    sim = to_settings(SimSettings, cfg.sim, "sim")
+    extra = []
+    for i, env_name in enumerate(ts.envs):
+        env = to_settings(EnvSettings, OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml"), "env")
+        first = int(ts.first_seed) + int(ts.kinematic_seed_offset) * (i + 1)
+        extra += simulated_sequences(sim, [env], range(first, first + int(ts.kinematic_sessions_per_env)))
     act = to_settings(ActivityTrainSettings, ts.activity, "teacher_synth.activity")
-    result = train_activity(seq(train_items), seq(val_items) or None, weights / "teacher_activity.pt", act)
+    result = train_activity(
+        sequences(train_items) + extra, sequences(val_items) or None, weights / "teacher_activity.pt", act
+    )
     metrics.update({k: float(v) for k, v in result.items() if isinstance(v, int | float)})
     metrics["sessions/train"] = float(len(train_paths))
     metrics["sessions/val"] = float(len(val_paths))

@@ -1,3 +1,4 @@
-# The seed paper's CNN on skeleton images over a short window of frames.
+# The seed paper's CNN on skeleton images (the pose drawn as an image) over a window of frames.
 _target_: radteach.camera.activity.ActivityClassifier
-weights: teacher_activity.pt
+weights: teacher_activity_skeleton.pt
+batch_size: 256
