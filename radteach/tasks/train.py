@@ -79,7 +79,7 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
     run_dir = out / prefix.strip("/") if prefix else out
     ckpt_dir = {"dirpath": str(run_dir / "checkpoints")}
     callbacks = [instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {}))
-                 for c in (cfg.get("callbacks") or {}).values()]
+                 for c in (cfg.get("callbacks") or {}).values() if c is not None]
     logger = instantiate(cfg.logger, save_dir=str(run_dir)) if cfg.get("logger") else False
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=logger, default_root_dir=str(run_dir))
     trainer.fit(system, datamodule=datamodule)
