@@ -77,7 +77,7 @@ class ActivityTrainSettings:
     balance: float = 0.5
     max_seconds: float = 270.0
     threads: int = 1
-    workers: int = 1
+    workers: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -197,7 +197,8 @@ def train_activity(
                                 num_samples=per_epoch, generator=torch.Generator().manual_seed(s.seed))  # fmt: skip
         loader = DataLoader(windows, batch_size=s.batch_size, sampler=sampler, collate_fn=ActivityWindows.collate,
                             drop_last=per_epoch > s.batch_size, num_workers=s.workers,
-                            persistent_workers=s.workers > 0, worker_init_fn=_worker_init)  # fmt: skip
+                            persistent_workers=s.workers > 0, worker_init_fn=_worker_init,
+                            multiprocessing_context="spawn" if s.workers > 0 else None)  # fmt: skip
         system = ClassificationSystem(
             model,
             s.classes,

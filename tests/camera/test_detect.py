@@ -17,7 +17,8 @@ from radteach.models.weights import save_weights
 
 def frame(width: int = 320, height: int = 240, seed: int = 0) -> np.ndarray:
     img = np.full((height, width, 3), 180, np.uint8)
-    img[60:200, 140:180] = np.random.default_rng(seed).integers(0, 255, (140, 40, 3), dtype=np.uint8)
+    block = img[height // 4 : height * 5 // 6, width * 7 // 16 : width * 9 // 16]
+    block[...] = np.random.default_rng(seed).integers(0, 255, block.shape, dtype=np.uint8)
     return img
 
 

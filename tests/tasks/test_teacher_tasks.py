@@ -62,7 +62,8 @@ def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
             "+teacher_synth.pose.samples_per_epoch=16",
             "+teacher_synth.activity.epochs=1",
             "+teacher_synth.activity.epoch_windows=64",
-            "+teacher_synth.activity.workers=0", "teacher_synth.kinematic_sessions_per_env=1",
+            "+teacher_synth.activity.workers=0",
+            "teacher_synth.kinematic_sessions_per_env=1",
         ],
     )
     metrics = train(cfg)
