@@ -1,9 +1,16 @@
 # @package _global_
 # RadHAR: real IWR1443 point clouds of 5 activities; radteach's point student against the published
 # baselines. `python -m radteach train +exp=radhar data.train_root=PATH data.test_root=PATH`
+# The recipe below is point_tcn's (experiments/radhar.md); the earlier point students were run with
+# train.yaml's optimiser and 25 epochs.
 defaults:
-  - override /student: pointnet_temporal
+  - override /student: point_tcn
   - override /data: radhar
 baselines: [hgb, svm, mlp, cnn_bilstm]
+optimizer:
+  lr: 0.003
+  weight_decay: 0.05
+system:
+  label_smoothing: 0.1
 trainer:
-  max_epochs: 25
+  max_epochs: 12

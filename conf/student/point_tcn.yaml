@@ -1,0 +1,11 @@
+# Per-frame point statistics + PointNet encoder -> dilated residual TCN, window summary in the head.
+_target_: radteach.models.point_tcn.PointStatsTcn
+width: 32                    # temporal channels: 2 x width
+depth: 3                     # residual blocks, dilations 1, 2, 4
+kernel: 5                    # frames
+dropout: 0.2
+point_encoder: true          # PointNet branch beside the statistics
+summary: true                # window statistics and FFT magnitudes beside the pooled TCN output
+attention: false             # attention pooling over time beside mean and max
+fft_bins: 8
+intensity_db: [28.6, 3.5]    # (mean, std) used to standardise intensities (RadHAR's training split)

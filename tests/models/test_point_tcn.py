@@ -1,0 +1,118 @@
+"""PointStatsTcn: its frame statistics and window summary against hand computations, every option's
+forward / backward pass, padding invariance, and translation invariance without the window summary."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from radteach.models.point_tcn import FRAME_STATS, PointStatsTcn, frame_statistics, window_summary
+
+
+def test_frame_statistics_by_hand():
+    # One window of two frames: frame 0 has three real points and one padded one, frame 1 is empty.
+    pts = torch.zeros(1, 2, 4, 5)
+    pts[0, 0, :3] = torch.tensor([[0.0, 1.0, 0.0, -1.0, 30.0], [1.0, 2.0, 1.0, 0.0, 32.0], [2.0, 3.0, 2.0, 1.0, 34.0]])
+    pts[0, 0, 3] = 99.0  # padding: must be ignored
+    mask = torch.zeros(1, 2, 4, dtype=torch.bool)
+    mask[0, 0, :3] = True
+    centre = torch.tensor([[1.0, 1.0, 0.0]])
+    s = frame_statistics(pts, mask, centre, intensity_db=(30.0, 2.0))[0]
+    got = dict(zip(FRAME_STATS, s[0].tolist(), strict=True))
+    sd = math.sqrt(2.0 / 3.0)  # population std of (0, 1, 2)
+    expected = {
+        "log_count": math.log(4.0),
+        "cx": 0.0,
+        "cy": 1.0,
+        "cz": 1.0,
+        "sx": sd,
+        "sy": sd,
+        "sz": sd,
+        "ex": 2.0,
+        "ey": 2.0,
+        "ez": 2.0,
+        "v_mean": 0.0,
+        "v_std": sd,
+        "v_min": -1.0,
+        "v_max": 1.0,
+        "i_mean": 1.0,
+        "i_std": 2 * sd / 2.0,
+    }
+    assert got == pytest.approx(expected, abs=1e-6)
+    assert s[1].tolist() == [0.0] * len(FRAME_STATS)  # the empty frame
+
+
+def test_window_summary_fft_of_a_cosine():
+    # cz(t) = 0.3 cos(2π·3t/T) + 1: |rfft|/T is 0.3 / 2 at bin 3 and 0 at the other bins 1..8.
+    t = 60
+    stats = torch.zeros(2, t, len(FRAME_STATS))
+    stats[..., FRAME_STATS.index("cz")] = 1.0 + 0.3 * torch.cos(2 * math.pi * 3 * torch.arange(t) / t)
+    stats[1, :, FRAME_STATS.index("v_mean")] = 0.5  # a constant: no spectrum after the mean is removed
+    centre = torch.tensor([[0.1, 2.0, 0.5], [0.0, 1.0, 0.0]])
+    out = window_summary(stats, centre, fft_bins=8)
+    n = len(FRAME_STATS)
+    assert out.shape == (2, 4 * n + 3 + 16)
+    cz_fft = out[:, 4 * n + 3 : 4 * n + 3 + 8]
+    expected = torch.zeros(8)
+    expected[2] = 0.15  # bin 3
+    torch.testing.assert_close(cz_fft[0], expected, atol=1e-6, rtol=0)
+    torch.testing.assert_close(out[:, 4 * n + 3 + 8 :], torch.zeros(2, 8), atol=1e-6, rtol=0)
+    torch.testing.assert_close(out[:, 4 * n : 4 * n + 3], centre)
+    i = FRAME_STATS.index("cz")
+    assert out[0, i].item() == pytest.approx(1.0, abs=1e-6)  # mean over time
+    assert out[0, n + i].item() == pytest.approx(0.3 / math.sqrt(2), abs=1e-5)  # std of a cosine
+    assert out[0, 2 * n + i].item() == pytest.approx(0.7, abs=1e-5)  # min
+    assert out[0, 3 * n + i].item() == pytest.approx(1.3, abs=1e-6)  # max
+
+
+def test_short_windows_pad_the_spectrum():
+    out = window_summary(torch.randn(1, 6, len(FRAME_STATS)), torch.zeros(1, 3), fft_bins=8)
+    assert out.shape == (1, 4 * len(FRAME_STATS) + 3 + 16)
+    assert (out[0, -8 + 3 :] == 0).all()  # T = 6: rfft bins 1..3 exist, 4..8 are padding
+
+
+OPTIONS = [
+    {},
+    {"point_encoder": True},
+    {"point_encoder": True, "attention": True},
+    {"summary": False},
+    {"depth": 1, "kernel": 3},
+]
+
+
+@pytest.mark.parametrize("options", OPTIONS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) or "default")
+def test_every_option_trains_and_ignores_padding(options):
+    torch.manual_seed(0)
+    model = PointStatsTcn(num_classes=5, **options)
+    batch = model.input_spec.dummy_batch(4, free=(12, 9))
+    batch["points"][..., 4] = 28 + 3 * batch["points"][..., 4]
+    model(batch).logsumexp(dim=1).sum().backward()
+    for name, p in model.named_parameters():
+        assert p.grad is not None and torch.isfinite(p.grad).all(), name
+    model.eval()
+    garbage = {
+        **batch,
+        "points": torch.where(batch["mask"][..., None], batch["points"], 1e3 * torch.randn_like(batch["points"])),
+    }
+    with torch.no_grad():
+        torch.testing.assert_close(model(batch), model(garbage))
+
+
+def test_without_the_summary_a_translation_changes_nothing():
+    # Every input the network sees is relative to a centroid except the window centre in the summary.
+    torch.manual_seed(2)
+    model = PointStatsTcn(num_classes=5, point_encoder=True, summary=False).eval()
+    batch = model.input_spec.dummy_batch(3, free=(10, 8))
+    moved = batch["points"].clone()
+    moved[..., :3] += torch.tensor([0.7, -1.5, 0.4])
+    with torch.no_grad():
+        torch.testing.assert_close(model(batch), model({**batch, "points": moved}), atol=1e-4, rtol=1e-4)
+
+
+def test_bad_options_are_refused():
+    with pytest.raises(ValueError, match="kernel"):
+        PointStatsTcn(num_classes=5, kernel=4)
+    with pytest.raises(ValueError, match="in_features"):
+        PointStatsTcn(num_classes=5, in_features=3)
