@@ -1,0 +1,347 @@
+"""YOLOX (Ge et al. 2021) and RV-YOLOX's camera–radar fusion (plain nn.Modules, no training logic).
+
+`YOLOX`: a CSPDarknet backbone (Focus stem, CSP stages, SPP) → PAFPN neck → anchor-free decoupled
+head at strides 8, 16, 32 (per level: a 1×1 stem, then two 3×3 convs to the class logits and two to
+the box offsets and objectness). With ``radar=True`` it is RV-YOLOX: a second CSPDarknet reads the
+radar pseudo-image (`radteach.data.radar_image`), and at each of the three backbone outputs
+
+    F_fusion = F_image · W1 τ(W0 σ(F_radar))       (σ sigmoid, τ ReLU, W0 / W1 1×1 convs)
+
+a one-channel spatial attention map computed from the radar features re-weights every image channel
+(`RadarAttentionFusion`) before the neck. ``radar=False`` is the same network without the radar
+branch: the camera-only baseline.
+
+Sizes: ``depth`` and ``width`` multiply YOLOX's base depth (3 CSP blocks) and width (64 channels);
+`SIZES` lists YOLOX's own (nano 0.33/0.25, tiny 0.33/0.375, s 0.33/0.50, m 0.67/0.75, l 1.0/1.0,
+x 1.33/1.25) and ``cpu`` (0.33/0.125) for training on two CPU cores.
+
+`forward(batch)` takes ``image`` float [B, 3, H, W] (RGB in [0, 1]) and, with radar, ``radar_image``
+[B, 3, H, W]; H and W need not be multiples of 32 (the inputs are zero-padded at the bottom and right,
+which leaves pixel coordinates unchanged). It returns the raw predictions of every anchor point
+(`YoloxOutput` as a dict); `detect` decodes them into boxes, scores and labels after NMS.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch
+import torchvision
+from torch import nn
+from torch.nn import functional as F
+
+from radteach.errors import ConfigError
+from radteach.models.base import InputSpec
+
+SIZES: dict[str, tuple[float, float]] = {
+    "cpu": (0.33, 0.125),
+    "nano": (0.33, 0.25),
+    "tiny": (0.33, 0.375),
+    "s": (0.33, 0.50),
+    "m": (0.67, 0.75),
+    "l": (1.0, 1.0),
+    "x": (1.33, 1.25),
+}
+"""(depth, width) multipliers of YOLOX's sizes (the official exps), plus ``cpu``."""
+
+STRIDES = (8, 16, 32)
+MAX_LOG_WH = math.log(4096.0 / 8.0)  # box size predictions are clamped below this before exp()
+
+
+class ConvBnAct(nn.Module):
+    """Conv → BatchNorm → SiLU (YOLOX's BaseConv)."""
+
+    def __init__(self, c_in: int, c_out: int, k: int = 1, s: int = 1):
+        super().__init__()
+        self.conv = nn.Conv2d(c_in, c_out, k, s, (k - 1) // 2, bias=False)
+        self.bn = nn.BatchNorm2d(c_out, eps=1e-3, momentum=0.03)
+        self.act = nn.SiLU(inplace=True)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.act(self.bn(self.conv(x)))
+
+
+class Bottleneck(nn.Module):
+    def __init__(self, c_in: int, c_out: int, shortcut: bool = True):
+        super().__init__()
+        self.conv1 = ConvBnAct(c_in, c_out, 1)
+        self.conv2 = ConvBnAct(c_out, c_out, 3)
+        self.shortcut = shortcut and c_in == c_out
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.conv2(self.conv1(x))
+        return x + y if self.shortcut else y
+
+
+class CSPLayer(nn.Module):
+    """Cross-stage partial layer: half the channels through ``n`` bottlenecks, half straight across."""
+
+    def __init__(self, c_in: int, c_out: int, n: int = 1, shortcut: bool = True):
+        super().__init__()
+        hidden = max(1, c_out // 2)
+        self.conv1 = ConvBnAct(c_in, hidden, 1)
+        self.conv2 = ConvBnAct(c_in, hidden, 1)
+        self.blocks = nn.Sequential(*(Bottleneck(hidden, hidden, shortcut) for _ in range(n)))
+        self.conv3 = ConvBnAct(2 * hidden, c_out, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.conv3(torch.cat([self.blocks(self.conv1(x)), self.conv2(x)], dim=1))
+
+
+class Focus(nn.Module):
+    """Space-to-depth (2×2 pixels → 4× channels) then a conv: the stem, at stride 2."""
+
+    def __init__(self, c_in: int, c_out: int, k: int = 3):
+        super().__init__()
+        self.conv = ConvBnAct(4 * c_in, c_out, k)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.conv(torch.cat([x[..., ::2, ::2], x[..., 1::2, ::2], x[..., ::2, 1::2], x[..., 1::2, 1::2]], dim=1))
+
+
+class SPP(nn.Module):
+    """Spatial pyramid pooling (max pools of 5, 9, 13) between two 1×1 convs."""
+
+    def __init__(self, c_in: int, c_out: int, kernels: tuple[int, ...] = (5, 9, 13)):
+        super().__init__()
+        hidden = c_in // 2
+        self.conv1 = ConvBnAct(c_in, hidden, 1)
+        self.pools = nn.ModuleList(nn.MaxPool2d(k, 1, k // 2) for k in kernels)
+        self.conv2 = ConvBnAct(hidden * (len(kernels) + 1), c_out, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.conv1(x)
+        return self.conv2(torch.cat([x, *(p(x) for p in self.pools)], dim=1))
+
+
+def _channels(width: float) -> tuple[int, int, int]:
+    base = max(4, int(round(64 * width)))
+    return 4 * base, 8 * base, 16 * base
+
+
+class CSPDarknet(nn.Module):
+    """YOLOX's backbone; returns the stage outputs at strides 8, 16, 32 (``channels`` of them)."""
+
+    def __init__(self, c_in: int = 3, depth: float = 0.33, width: float = 0.5):
+        super().__init__()
+        base = max(4, int(round(64 * width)))
+        n = max(round(3 * depth), 1)
+        self.channels = _channels(width)
+        self.stem = Focus(c_in, base, 3)
+        self.dark2 = nn.Sequential(ConvBnAct(base, 2 * base, 3, 2), CSPLayer(2 * base, 2 * base, n))
+        self.dark3 = nn.Sequential(ConvBnAct(2 * base, 4 * base, 3, 2), CSPLayer(4 * base, 4 * base, 3 * n))
+        self.dark4 = nn.Sequential(ConvBnAct(4 * base, 8 * base, 3, 2), CSPLayer(8 * base, 8 * base, 3 * n))
+        self.dark5 = nn.Sequential(
+            ConvBnAct(8 * base, 16 * base, 3, 2),
+            SPP(16 * base, 16 * base),
+            CSPLayer(16 * base, 16 * base, n, shortcut=False),
+        )
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        c3 = self.dark3(self.dark2(self.stem(x)))
+        c4 = self.dark4(c3)
+        return c3, c4, self.dark5(c4)
+
+
+class PAFPN(nn.Module):
+    """YOLOX's path-aggregation neck: top-down then bottom-up CSP fusion of the three stages."""
+
+    def __init__(self, channels: tuple[int, int, int], depth: float):
+        super().__init__()
+        c3, c4, c5 = channels
+        n = max(round(3 * depth), 1)
+        self.lateral5 = ConvBnAct(c5, c4, 1)
+        self.td4 = CSPLayer(2 * c4, c4, n, shortcut=False)
+        self.reduce4 = ConvBnAct(c4, c3, 1)
+        self.td3 = CSPLayer(2 * c3, c3, n, shortcut=False)
+        self.down3 = ConvBnAct(c3, c3, 3, 2)
+        self.bu4 = CSPLayer(2 * c3, c4, n, shortcut=False)
+        self.down4 = ConvBnAct(c4, c4, 3, 2)
+        self.bu5 = CSPLayer(2 * c4, c5, n, shortcut=False)
+
+    def forward(self, feats: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        x3, x4, x5 = feats
+        p5 = self.lateral5(x5)
+        f4 = self.td4(torch.cat([F.interpolate(p5, size=x4.shape[-2:], mode="nearest"), x4], 1))
+        p4 = self.reduce4(f4)
+        out3 = self.td3(torch.cat([F.interpolate(p4, size=x3.shape[-2:], mode="nearest"), x3], 1))
+        out4 = self.bu4(torch.cat([self.down3(out3), p4], 1))
+        out5 = self.bu5(torch.cat([self.down4(out4), p5], 1))
+        return out3, out4, out5
+
+
+class DecoupledHead(nn.Module):
+    """Per level: 1×1 stem; class branch (2 × 3×3 conv → C logits); box branch (2 × 3×3 conv → 4 box
+    offsets and 1 objectness logit). Class and objectness biases start at the prior 0.01 (YOLOX)."""
+
+    def __init__(self, num_classes: int, channels: tuple[int, ...], width: float, prior: float = 0.01):
+        super().__init__()
+        hidden = max(8, int(round(256 * width)))
+        self.stems = nn.ModuleList(ConvBnAct(c, hidden, 1) for c in channels)
+        self.cls_convs = nn.ModuleList(
+            nn.Sequential(ConvBnAct(hidden, hidden, 3), ConvBnAct(hidden, hidden, 3)) for _ in channels
+        )
+        self.reg_convs = nn.ModuleList(
+            nn.Sequential(ConvBnAct(hidden, hidden, 3), ConvBnAct(hidden, hidden, 3)) for _ in channels
+        )
+        self.cls_preds = nn.ModuleList(nn.Conv2d(hidden, num_classes, 1) for _ in channels)
+        self.reg_preds = nn.ModuleList(nn.Conv2d(hidden, 4, 1) for _ in channels)
+        self.obj_preds = nn.ModuleList(nn.Conv2d(hidden, 1, 1) for _ in channels)
+        bias = -math.log((1 - prior) / prior)
+        for conv in (*self.cls_preds, *self.obj_preds):
+            nn.init.constant_(conv.bias, bias)
+
+    def forward(self, feats: tuple[torch.Tensor, ...]) -> list[torch.Tensor]:
+        """Per level ``[B, 4 + 1 + C, h, w]``: box offsets, objectness logit, class logits."""
+        outs = []
+        for k, x in enumerate(feats):
+            x = self.stems[k](x)
+            reg = self.reg_convs[k](x)
+            outs.append(
+                torch.cat([self.reg_preds[k](reg), self.obj_preds[k](reg), self.cls_preds[k](self.cls_convs[k](x))], 1)
+            )
+        return outs
+
+
+class RadarAttentionFusion(nn.Module):
+    """RV-YOLOX's fusion block: ``F_image · W1 τ(W0 σ(F_radar))``, a one-channel spatial attention map.
+
+    W1's bias starts at 1 and its weights small, so the fused network starts close to the camera-only one.
+    """
+
+    def __init__(self, radar_channels: int, hidden: int | None = None):
+        super().__init__()
+        hidden = hidden or max(4, radar_channels // 2)
+        self.w0 = nn.Conv2d(radar_channels, hidden, 1)
+        self.w1 = nn.Conv2d(hidden, 1, 1)
+        with torch.no_grad():
+            self.w1.weight.mul_(0.1)
+            self.w1.bias.fill_(1.0)
+
+    def attention(self, radar: torch.Tensor) -> torch.Tensor:
+        """``[B, 1, h, w]`` attention from radar features ``[B, C_r, h, w]``."""
+        return self.w1(torch.relu(self.w0(torch.sigmoid(radar))))
+
+    def forward(self, image: torch.Tensor, radar: torch.Tensor) -> torch.Tensor:
+        return image * self.attention(radar)
+
+
+def anchor_points(sizes: list[tuple[int, int]], strides: tuple[int, ...], device: Any) -> tuple[torch.Tensor, ...]:
+    """Cell centres float [A, 2] (x, y px) and their strides float [A] of feature maps ``sizes`` (h, w)."""
+    centres, stride_list = [], []
+    for (h, w), s in zip(sizes, strides, strict=True):
+        ys, xs = torch.meshgrid(torch.arange(h, device=device), torch.arange(w, device=device), indexing="ij")
+        centres.append((torch.stack([xs, ys], -1).reshape(-1, 2).float() + 0.5) * s)
+        stride_list.append(torch.full((h * w,), float(s), device=device))
+    return torch.cat(centres), torch.cat(stride_list)
+
+
+class YOLOX(nn.Module):
+    """YOLOX, or RV-YOLOX with ``radar=True`` (see the module docstring).
+
+    num_classes: object classes (the simulator's: 1, person). size: a key of `SIZES`; depth / width
+    override its multipliers. radar_width: the radar backbone's width multiplier (default: ``width``).
+    fusion_hidden: W0's output channels (default: half the radar stage's channels).
+    """
+
+    task = "detection"
+
+    def __init__(
+        self,
+        num_classes: int = 1,
+        size: str = "cpu",
+        depth: float | None = None,
+        width: float | None = None,
+        radar: bool = False,
+        radar_width: float | None = None,
+        fusion_hidden: int | None = None,
+    ):
+        super().__init__()
+        if size not in SIZES:
+            raise ConfigError(f"student.size is {size!r}, expected one of {', '.join(SIZES)}")
+        if int(num_classes) < 1:
+            raise ConfigError(f"student.num_classes is {num_classes}, expected >= 1")
+        d0, w0 = SIZES[size]
+        depth = float(depth if depth is not None else d0)
+        width = float(width if width is not None else w0)
+        for name, v in (("depth", depth), ("width", width), ("radar_width", radar_width)):
+            if v is not None and not 0 < float(v) <= 4:
+                raise ConfigError(f"student.{name} is {v}, expected a multiplier in (0, 4]")
+        self.num_classes = int(num_classes)
+        self.radar = bool(radar)
+        self.strides = STRIDES
+        self.backbone = CSPDarknet(3, depth, width)
+        channels = self.backbone.channels
+        if self.radar:
+            self.radar_backbone = CSPDarknet(3, depth, float(radar_width or width))
+            self.fusion = nn.ModuleList(RadarAttentionFusion(c, fusion_hidden) for c in self.radar_backbone.channels)
+        self.neck = PAFPN(channels, depth)
+        self.head = DecoupledHead(self.num_classes, channels, width)
+
+    @property
+    def input_spec(self) -> InputSpec:
+        shapes = {"image": (3, -1, -1)}
+        if self.radar:
+            shapes["radar_image"] = (3, -1, -1)
+        return InputSpec(shapes)
+
+    @staticmethod
+    def _pad(x: torch.Tensor, multiple: int = 32) -> torch.Tensor:
+        h, w = x.shape[-2:]
+        return F.pad(x, (0, (-w) % multiple, 0, (-h) % multiple))
+
+    def forward(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+        """Raw predictions of every anchor point, in one dict:
+
+        boxes: float [B, A, 4] x0, y0, x1, y1 (px of the input image); obj: [B, A] objectness logits;
+        cls: [B, A, C] class logits; centres: [A, 2] anchor centres (px); strides: [A] (px).
+        """
+        image = batch["image"]
+        radar = batch.get("radar_image") if self.radar else None
+        if self.radar and (radar is None or radar.shape != image.shape):
+            found = None if radar is None else list(radar.shape)
+            raise ConfigError(f"rv_yolox: batch radar_image is {found}, expected {list(image.shape)} like image")
+        feats = self.backbone(self._pad(image))
+        if radar is not None:
+            rfeats = self.radar_backbone(self._pad(radar))
+            feats = tuple(f(x, r) for f, x, r in zip(self.fusion, feats, rfeats, strict=True))
+        levels = self.head(self.neck(feats))
+        centres, strides = anchor_points([tuple(p.shape[-2:]) for p in levels], self.strides, image.device)
+        pred = torch.cat([p.flatten(2) for p in levels], dim=2).transpose(1, 2)  # [B, A, 5 + C]
+        s = strides[None, :, None]
+        xy = centres[None] + pred[..., :2] * s
+        wh = torch.exp(pred[..., 2:4].clamp(max=MAX_LOG_WH)) * s
+        return {
+            "boxes": torch.cat([xy - wh / 2, xy + wh / 2], dim=-1),
+            "obj": pred[..., 4],
+            "cls": pred[..., 5:],
+            "centres": centres,
+            "strides": strides,
+        }
+
+
+def detect(
+    out: dict[str, torch.Tensor],
+    image_size: tuple[int, int],
+    score_thresh: float = 0.01,
+    nms_iou: float = 0.65,
+    max_det: int = 100,
+) -> list[dict[str, torch.Tensor]]:
+    """Per image: ``boxes`` [n, 4] (x0, y0, x1, y1 px, clipped to ``image_size`` (width, height)),
+    ``scores`` [n] (objectness × class probability), ``labels`` [n] int64, after per-class NMS."""
+    width, height = image_size
+    scores_all = torch.sigmoid(out["obj"])[..., None] * torch.sigmoid(out["cls"])  # [B, A, C]
+    results = []
+    for boxes, scores in zip(out["boxes"].detach(), scores_all.detach(), strict=True):
+        score, label = scores.max(dim=1)
+        keep = score > score_thresh
+        b = boxes[keep].clone()
+        b[:, 0::2] = b[:, 0::2].clamp(0, width)
+        b[:, 1::2] = b[:, 1::2].clamp(0, height)
+        s, lab = score[keep], label[keep]
+        valid = (b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1])
+        b, s, lab = b[valid], s[valid], lab[valid]
+        idx = torchvision.ops.batched_nms(b, s, lab, nms_iou)[:max_det]
+        results.append({"boxes": b[idx], "scores": s[idx], "labels": lab[idx]})
+    return results
