@@ -4,14 +4,13 @@ augmentation, the by-session split check, and batches that fit every student's i
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
 from hydra.utils import instantiate
 from labeled_frames import S, make_frames
 from omegaconf import OmegaConf
+from student_configs import classifier_configs
 
 from radteach.data.labeled import (
     LabeledDataModule,
@@ -263,7 +262,7 @@ def test_datamodule_splits_by_session_and_shares_the_training_constants():
     assert {m["session"] for b in dm.test_dataloader() for m in b["meta"]} == {"d"}
 
 
-STUDENTS = sorted((Path(__file__).parents[2] / "conf" / "student").glob("*.yaml"))
+STUDENTS = classifier_configs()  # the detectors read camera images (tests/models/test_yolox.py)
 
 
 @pytest.mark.parametrize("path", STUDENTS, ids=lambda p: p.stem)

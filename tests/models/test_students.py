@@ -4,16 +4,13 @@ empty frames for the students that read points."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 import torch
-from hydra.utils import get_class, instantiate
+from hydra.utils import instantiate
 from omegaconf import OmegaConf
+from student_configs import classifier_configs
 
-# Classifiers only: the detectors (``task = "detection"``, e.g. yolox) have their own tests (test_yolox.py).
-STUDENTS = [p for p in sorted((Path(__file__).parents[2] / "conf" / "student").glob("*.yaml"))
-            if getattr(get_class(OmegaConf.load(p)._target_), "task", "classification") != "detection"]
+STUDENTS = classifier_configs()  # the detectors (yolox, rv_yolox) have their own tests (test_yolox.py)
 POINT_STUDENTS = [p for p in STUDENTS
                   if "points" in instantiate(OmegaConf.load(p), num_classes=2, in_features=5).input_spec.shapes]
 

@@ -9,12 +9,18 @@ import pytest
 import torch
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
+from student_configs import classifier_configs, detector_configs
 
 from radteach.errors import ConfigError
 from radteach.models.yolox import YOLOX, RadarAttentionFusion, detect
 from radteach.systems.yolox_loss import YoloxLossSettings, box_iou_loss, simota_assign, yolox_loss
 
 CONF = Path(__file__).parents[2] / "conf" / "student"
+
+
+def test_the_detector_configs_are_found_and_kept_apart_from_the_classifiers():
+    assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox"}
+    assert not {p.stem for p in classifier_configs()} & {"yolox", "rv_yolox"}
 
 
 @pytest.mark.parametrize("name", ["yolox", "rv_yolox"])

@@ -12,6 +12,7 @@ import pytest
 import torch
 from hydra.utils import instantiate
 from radhar_files import ACTIVITIES, write_root
+from student_configs import classifier_configs
 
 from radteach.config import compose
 from radteach.tasks.train import train
@@ -54,7 +55,7 @@ def _reads_points_only(path: Path) -> bool:
 
 
 # RadHAR has point clouds only; the range-Doppler / micro-Doppler students train in the labeled-radar experiments.
-@pytest.mark.parametrize("student", sorted(p.stem for p in (CONF / "student").glob("*.yaml") if _reads_points_only(p)))
+@pytest.mark.parametrize("student", sorted(p.stem for p in classifier_configs() if _reads_points_only(p)))
 def test_every_student_trains_in_smoke_mode(roots, tmp_path, student):
     metrics = train(compose_train(roots, tmp_path / student, f"student={student}", "baselines=[]"))
     assert 0.0 <= metrics["test/acc"] <= 1.0
