@@ -1,0 +1,175 @@
+"""`FusionDetectionSystem`: trains and evaluates a YOLOX-family detector (`radteach.models.yolox`).
+
+Loss: `radteach.systems.yolox_loss` (SimOTA, BCE objectness and class, GIoU boxes). Evaluation: COCO's
+box metrics through torchmetrics' `MeanAveragePrecision` on its pycocotools backend (`CocoMetrics`),
+the figures of the RV-YOLOX table: AP (IoU .50:.95), AP50, AP75, APs / APm / APl (area < 32², < 96²,
+larger, px²), AR1 / AR10 / AR100. Ground-truth boxes flagged ``ignore`` are passed as COCO "crowd"
+regions: detections on them count neither as true nor as false positives. COCO's −1 means "no ground
+truth of that kind" (e.g. APl without large objects).
+
+Batches (`radteach.data.fusion_frames`): ``image`` [B, 3, H, W], ``radar_image`` [B, 3, H, W],
+``targets`` (per image ``boxes`` [n, 4] px, ``labels`` [n], ``ignore`` [n]) and ``meta`` (per image a
+dict with ``group``, the name results are broken down by, e.g. the session's environment).
+Test metrics come overall (``test/AP50``) and per group (``test/<group>/AP50``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import lightning as L
+import torch
+from torch import nn
+from torchmetrics.detection import MeanAveragePrecision
+
+from radteach.models.yolox import detect
+from radteach.systems.yolox_loss import YoloxLossSettings, yolox_loss
+
+COCO_NAMES = {
+    "map": "AP",
+    "map_50": "AP50",
+    "map_75": "AP75",
+    "map_small": "APs",
+    "map_medium": "APm",
+    "map_large": "APl",
+    "mar_1": "AR1",
+    "mar_10": "AR10",
+    "mar_100": "AR100",
+}
+"""torchmetrics' keys → the names radteach reports (in pycocotools' ``stats`` order, 0..8)."""
+
+
+def coco_target(target: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A radteach target (boxes, labels, optional ignore) as torchmetrics' target: iscrowd, area on CPU."""
+    boxes = target["boxes"].detach().float().cpu().reshape(-1, 4)
+    ignore = target.get("ignore")
+    crowd = torch.zeros(len(boxes), dtype=torch.long) if ignore is None else ignore.detach().cpu().long()
+    area = (boxes[:, 2] - boxes[:, 0]).clamp_min(0) * (boxes[:, 3] - boxes[:, 1]).clamp_min(0)
+    return {"boxes": boxes, "labels": target["labels"].detach().cpu().long(), "iscrowd": crowd, "area": area}
+
+
+class CocoMetrics:
+    """COCO box metrics overall and per group; kept on the CPU (pycocotools runs there)."""
+
+    def __init__(self, max_det: int = 100):
+        self.max_det = int(max_det)
+        self.metrics: dict[str, MeanAveragePrecision] = {}
+
+    def _metric(self, group: str) -> MeanAveragePrecision:
+        if group not in self.metrics:
+            self.metrics[group] = MeanAveragePrecision(
+                box_format="xyxy",
+                iou_type="bbox",
+                backend="pycocotools",
+                max_detection_thresholds=[1, 10, self.max_det],
+            )
+        return self.metrics[group]
+
+    def update(
+        self,
+        preds: Sequence[dict[str, torch.Tensor]],
+        targets: Sequence[dict[str, torch.Tensor]],
+        groups: Sequence[str] | None = None,
+    ) -> None:
+        """preds: per image boxes, scores, labels; targets: per image boxes, labels, ignore; groups: per image."""
+        p = [{k: v.detach().cpu() for k, v in d.items()} for d in preds]
+        t = [coco_target(d) for d in targets]
+        self._metric("").update(p, t)
+        if groups is not None:
+            for g in sorted(set(groups)):
+                idx = [i for i, name in enumerate(groups) if name == g]
+                self._metric(str(g)).update([p[i] for i in idx], [t[i] for i in idx])
+
+    def compute(self) -> dict[str, float]:
+        """``AP``, ``AP50``, ... overall and ``<group>/AP``, ... per group (floats; −1: no such ground truth)."""
+        out: dict[str, float] = {}
+        for group, metric in self.metrics.items():
+            values = metric.compute()
+            prefix = f"{group}/" if group else ""
+            out.update({prefix + name: float(values[key]) for key, name in COCO_NAMES.items()})
+        return out
+
+    def reset(self) -> None:
+        self.metrics = {}
+
+
+class FusionDetectionSystem(L.LightningModule):
+    """model: a `YOLOX` (camera-only or RV-YOLOX); optimizer / scheduler: partials taking the parameters /
+    the optimizer; loss: `YoloxLossSettings` or its dict; score_thresh, nms_iou, max_det: decoding for
+    evaluation (COCO evaluates down to low scores, hence 0.01); scheduler_interval: ``step`` or ``epoch``."""
+
+    def __init__(
+        self,
+        model: nn.Module,
+        optimizer: Callable[..., torch.optim.Optimizer],
+        scheduler: Callable[..., Any] | None = None,
+        loss: YoloxLossSettings | dict | None = None,
+        score_thresh: float = 0.01,
+        nms_iou: float = 0.65,
+        max_det: int = 100,
+        scheduler_interval: str = "step",
+    ):
+        super().__init__()
+        self.model = model
+        self.optimizer_factory = optimizer
+        self.scheduler_factory = scheduler
+        self.loss_settings = loss if isinstance(loss, YoloxLossSettings) else YoloxLossSettings(**(loss or {}))
+        self.score_thresh, self.nms_iou, self.max_det = float(score_thresh), float(nms_iou), int(max_det)
+        self.scheduler_interval = scheduler_interval
+        self.coco = {"val": CocoMetrics(max_det), "test": CocoMetrics(max_det)}
+        self.last_metrics: dict[str, dict[str, float]] = {}
+
+    def forward(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+        return self.model(batch)
+
+    def detections(self, batch: dict[str, Any], out: dict[str, torch.Tensor] | None = None) -> list[dict]:
+        """Per image boxes, scores, labels (`radteach.models.yolox.detect`)."""
+        out = self.model(batch) if out is None else out
+        h, w = batch["image"].shape[-2:]
+        return detect(out, (int(w), int(h)), self.score_thresh, self.nms_iou, self.max_det)
+
+    def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
+        losses = yolox_loss(self.model(batch), batch["targets"], self.loss_settings)
+        bs = len(batch["image"])
+        self.log("train/loss", losses["loss"], prog_bar=True, batch_size=bs)
+        for k in ("obj", "cls", "box"):
+            self.log(f"train/{k}_loss", losses[k], batch_size=bs)
+        self.log("train/num_fg", losses["num_fg"], batch_size=bs)
+        return losses["loss"]
+
+    def _eval_step(self, stage: str, batch: dict[str, Any]) -> None:
+        out = self.model(batch)
+        losses = yolox_loss(out, batch["targets"], self.loss_settings)
+        self.log(f"{stage}/loss", losses["loss"], prog_bar=True, batch_size=len(batch["image"]))
+        groups = [m.get("group", "") for m in batch["meta"]] if batch.get("meta") and stage == "test" else None
+        self.coco[stage].update(self.detections(batch, out), batch["targets"], groups)
+
+    def _eval_end(self, stage: str) -> None:
+        values = self.coco[stage].compute()
+        self.coco[stage].reset()
+        self.last_metrics[stage] = values
+        for k, v in values.items():
+            self.log(f"{stage}/{k}", v, prog_bar=k == "AP50")
+
+    def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
+        self._eval_step("val", batch)
+
+    def on_validation_epoch_end(self) -> None:
+        self._eval_end("val")
+
+    def test_step(self, batch: dict[str, Any], batch_idx: int) -> None:
+        self._eval_step("test", batch)
+
+    def on_test_epoch_end(self) -> None:
+        self._eval_end("test")
+
+    def predict_step(self, batch: dict[str, Any], batch_idx: int) -> list[dict]:
+        return self.detections(batch)
+
+    def configure_optimizers(self) -> Any:
+        optimizer = self.optimizer_factory(params=self.model.parameters())
+        if self.scheduler_factory is None:
+            return optimizer
+        scheduler = self.scheduler_factory(optimizer=optimizer)
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": scheduler, "interval": self.scheduler_interval}}
