@@ -1,0 +1,260 @@
+"""Camera frames with their radar pseudo-images and object boxes, for the fusion detectors (`models.yolox`).
+
+`load_fusion_session` reads one session: its camera frames (every ``frame_stride``-th), the radar
+frame nearest in time to each (`data.radar_image.align_frames`; camera frames without one are dropped
+and counted), that frame's points projected through the session's calibration, and the boxes of the
+frame from a `DetectionTargets` (built from any object with CameraTruth's ``frame``, ``box`` and
+``ignore``, so this module never knows where the boxes came from). The radar points are kept as
+projected pixels and drawn when an item is read, so a flipped frame gets a flipped radar image.
+
+Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept; radar points
+drawn, behind the camera, outside the image; boxes clipped to the image and boxes dropped because
+nothing of them is inside it. Never a silent loss.
+
+Items (`FusionFrames`): ``image`` float32 [3, H, W] RGB in [0, 1], ``radar_image`` float32 [3, H, W],
+``boxes`` float32 [n, 4] (x0, y0, x1, y1 px), ``labels`` int64 [n], ``ignore`` bool [n], ``meta``
+(session, camera frame, group). Batches (`collate_detection`) are what `FusionDetectionSystem` reads.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import lightning as L
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset
+
+from radteach.data.radar_image import ProjectedPoints, RadarImager, RadarImageSettings, align_frames
+from radteach.errors import ConfigError, DataFormatError
+from radteach.io.session import Session
+from radteach.radar.frame_points import FramePoints
+
+
+@dataclass
+class DetectionTargets:
+    """One row per (camera frame, object): frame int64 [N] (camera frame number), box float32 [N, 4]
+    (x0, y0, x1, y1 px), label int64 [N] (class index), ignore bool [N] (neither for nor against)."""
+
+    frame: np.ndarray
+    box: np.ndarray
+    label: np.ndarray
+    ignore: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.frame = np.asarray(self.frame, dtype=np.int64).reshape(-1)
+        n = len(self.frame)
+        self.box = np.asarray(self.box, dtype=np.float32).reshape(n, 4)
+        self.label = np.asarray(self.label, dtype=np.int64).reshape(n)
+        self.ignore = np.asarray(self.ignore, dtype=bool).reshape(n)
+
+    @classmethod
+    def from_truth(cls, truth: Any, label: int = 0) -> DetectionTargets:
+        """From any object with CameraTruth's ``frame``, ``box`` and ``ignore`` (every row class ``label``)."""
+        return cls(truth.frame, truth.box, np.full(len(truth.frame), label), truth.ignore)
+
+
+@dataclass
+class FusionSession:
+    """One session's kept frames, in memory.
+
+    name, group: the session's name and the group its results are reported under. frames: uint8
+    [N, H, W, 3] BGR. camera_frame: int64 [N], the camera frame numbers. radar: per frame the
+    `ProjectedPoints` of its radar frame. boxes, labels, ignore: per frame [n, 4] / [n] / [n].
+    imager: draws the radar images. stats: the counts of the module docstring.
+    """
+
+    name: str
+    group: str
+    frames: np.ndarray
+    camera_frame: np.ndarray
+    radar: list[ProjectedPoints]
+    boxes: list[np.ndarray]
+    labels: list[np.ndarray]
+    ignore: list[np.ndarray]
+    imager: RadarImager
+    stats: dict[str, int] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+
+def _clip_boxes(box: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes clipped to the image and a mask of those with at least 1 px of width and height left."""
+    b = box.copy()
+    b[:, 0::2] = b[:, 0::2].clip(0, width)
+    b[:, 1::2] = b[:, 1::2].clip(0, height)
+    return b, ((b[:, 2] - b[:, 0]) >= 1) & ((b[:, 3] - b[:, 1]) >= 1)
+
+
+def load_fusion_session(
+    session: Session,
+    points: FramePoints,
+    targets: DetectionTargets,
+    settings: RadarImageSettings | None = None,
+    frame_stride: int = 1,
+    group: str = "",
+) -> FusionSession:
+    """Read one session (module docstring). Raises DataFormatError when no camera frame has a radar
+    frame within ``settings.max_dt_s`` (recordings that do not overlap in time)."""
+    settings = settings or RadarImageSettings()
+    if int(frame_stride) < 1:
+        raise ConfigError(f"frame_stride is {frame_stride}, expected an integer >= 1")
+    if len(points) != session.num_radar_frames:
+        raise DataFormatError(
+            f"{session.path}: {len(points)} radar point frames, expected {session.num_radar_frames} (one per frame)"
+        )
+    width, height = session.camera_size
+    imager = RadarImager.from_calibration(session.calibration, settings, where=f"{session.path}/calibration.json")
+    if (imager.width, imager.height) != (width, height):
+        raise DataFormatError(
+            f"{session.path}: calibration is for {imager.width}x{imager.height} px images, expected the camera's "
+            f"{width}x{height}"
+        )
+    radar_of = align_frames(session.camera_times, points.t, settings.max_dt_s)
+    wanted = np.arange(0, session.num_camera_frames, int(frame_stride))
+    if not (radar_of[wanted] >= 0).any():
+        cam, rad = session.camera_times, points.t
+        raise DataFormatError(
+            f"{session.path}: no camera frame has a radar frame within {settings.max_dt_s} s (camera "
+            f"{cam[0]:.2f}..{cam[-1]:.2f} s, radar {rad[0] if len(rad) else float('nan'):.2f}.."
+            f"{rad[-1] if len(rad) else float('nan'):.2f} s), expected recordings that overlap in time"
+        )
+    keep = set(wanted[radar_of[wanted] >= 0].tolist())
+    stats = dict.fromkeys(
+        ("camera_frames", "frames_without_radar", "frames", "points_drawn", "points_behind", "points_outside",
+         "boxes_clipped", "boxes_dropped"),
+        0,
+    )  # fmt: skip
+    stats["camera_frames"] = len(wanted)
+    stats["frames_without_radar"] = len(wanted) - len(keep)
+    frames, numbers, radar, boxes, labels, ignore = [], [], [], [], [], []
+    for i, _, img in session.iter_camera_frames(0, int(wanted[-1]) + 1):
+        if i not in keep:
+            continue
+        proj = imager.project(points.frame(int(radar_of[i])))
+        rows = np.flatnonzero(targets.frame == i)
+        box, ok = _clip_boxes(targets.box[rows], width, height)
+        stats["boxes_clipped"] += int(np.count_nonzero(np.any(box != targets.box[rows], axis=1) & ok))
+        stats["boxes_dropped"] += int(np.count_nonzero(~ok))
+        stats["points_drawn"] += len(proj)
+        stats["points_behind"] += proj.behind
+        stats["points_outside"] += proj.outside
+        frames.append(img)
+        numbers.append(i)
+        radar.append(proj)
+        boxes.append(box[ok])
+        labels.append(targets.label[rows][ok])
+        ignore.append(targets.ignore[rows][ok])
+    stats["frames"] = len(frames)
+    return FusionSession(
+        name=session.name,
+        group=group,
+        frames=np.stack(frames),
+        camera_frame=np.asarray(numbers, dtype=np.int64),
+        radar=radar,
+        boxes=boxes,
+        labels=labels,
+        ignore=ignore,
+        imager=imager,
+        stats=stats,
+    )
+
+
+class FusionFrames(Dataset):
+    """All frames of ``sessions`` (same image size); ``augment``: a horizontal flip of half the items
+    (camera image, radar image and boxes together), drawn from a generator seeded with ``seed``."""
+
+    def __init__(self, sessions: Sequence[FusionSession], augment: bool = False, seed: int = 0):
+        if not sessions:
+            raise DataFormatError("FusionFrames: no sessions given, expected at least one")
+        sizes = {s.frames.shape[1:] for s in sessions}
+        if len(sizes) != 1:
+            raise DataFormatError(f"FusionFrames: sessions with frames of sizes {sorted(sizes)}, expected one size")
+        self.sessions = list(sessions)
+        self.index = [(k, i) for k, s in enumerate(self.sessions) for i in range(len(s))]
+        self.augment = augment
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, n: int) -> dict[str, Any]:
+        k, i = self.index[n]
+        s = self.sessions[k]
+        image = s.frames[i][..., ::-1].transpose(2, 0, 1).astype(np.float32) / 255.0  # BGR → RGB, [3, H, W]
+        radar = s.imager.draw(s.radar[i])
+        boxes = s.boxes[i].copy()
+        if self.augment and self.rng.random() < 0.5:
+            width = image.shape[2]
+            image, radar = image[:, :, ::-1], radar[:, :, ::-1]
+            boxes[:, [0, 2]] = width - boxes[:, [2, 0]]
+        return {
+            "image": torch.from_numpy(np.ascontiguousarray(image)),
+            "radar_image": torch.from_numpy(np.ascontiguousarray(radar)),
+            "boxes": torch.from_numpy(boxes),
+            "labels": torch.from_numpy(s.labels[i].copy()),
+            "ignore": torch.from_numpy(s.ignore[i].copy()),
+            "meta": {"session": s.name, "frame": int(s.camera_frame[i]), "group": s.group},
+        }
+
+
+def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Stacked ``image`` and ``radar_image``; ``targets`` and ``meta`` as lists, one entry per image."""
+    return {
+        "image": torch.stack([it["image"] for it in items]),
+        "radar_image": torch.stack([it["radar_image"] for it in items]),
+        "targets": [{"boxes": it["boxes"], "labels": it["labels"], "ignore": it["ignore"]} for it in items],
+        "meta": [it["meta"] for it in items],
+    }
+
+
+class FusionDataModule(L.LightningDataModule):
+    """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only);
+    batch_size; num_workers: loader processes (0: in the training process); seed: augmentation."""
+
+    def __init__(
+        self,
+        train: Sequence[FusionSession],
+        val: Sequence[FusionSession],
+        test: Sequence[FusionSession] | None = None,
+        batch_size: int = 8,
+        num_workers: int = 0,
+        seed: int = 0,
+    ):
+        super().__init__()
+        names = [s.name for s in (*train, *val, *(test or []))]
+        if len(set(names)) != len(names):
+            raise ConfigError("fusion data: a session is in more than one of train / val / test, expected disjoint")
+        self.train_set = FusionFrames(train, augment=True, seed=seed)
+        self.val_set = FusionFrames(val)
+        self.test_set = FusionFrames(test) if test else None
+        self.batch_size = int(batch_size)
+        self.num_workers = int(num_workers)
+
+    @property
+    def has_test(self) -> bool:
+        return self.test_set is not None
+
+    def _loader(self, data: Dataset, shuffle: bool) -> DataLoader:
+        return DataLoader(
+            data,
+            batch_size=self.batch_size,
+            shuffle=shuffle,
+            drop_last=shuffle and len(data) > self.batch_size,  # no 1-image batch through BatchNorm
+            num_workers=self.num_workers,
+            collate_fn=collate_detection,
+        )
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader(self.train_set, True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader(self.val_set, False)
+
+    def test_dataloader(self) -> DataLoader:
+        if self.test_set is None:
+            raise ConfigError("fusion data: no test sessions, expected some for testing")
+        return self._loader(self.test_set, False)

@@ -1,0 +1,77 @@
+"""Per session, every radar frame's point cloud (`radar.frame_points`), computed once and cached.
+
+``<cache_dir>/<session name>_<key>/frame_points.npz``; the key hashes the session folder's name (which
+carries the simulator's settings hash for simulated sessions) and the radar DSP config, so a changed
+setting recomputes. Written into a private folder and renamed when complete, like `prepare_sessions`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+VERSION = 1
+
+
+def points_key(session: Path, radar_cfg: dict) -> str:
+    """12 hex digits of the SHA-256 of the session folder's name, the radar config and `VERSION`."""
+    blob = json.dumps({"session": Path(session).name, "radar": radar_cfg, "version": VERSION}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def prepare_points_one(session_path: str, radar_cfg: dict, out_path: str) -> str:
+    """Run the radar front end over one session's capture into the new folder ``out_path``."""
+    from radteach.config import to_settings
+    from radteach.io.session import load_session
+    from radteach.radar.frame_points import capture_points
+    from radteach.radar.pipeline import RadarSettings
+
+    out = Path(out_path)
+    partial = out.with_name(f".partial-{out.name}-{os.getpid()}")
+    if partial.exists():
+        shutil.rmtree(partial)
+    partial.mkdir(parents=True)
+    session = load_session(session_path)
+    settings = to_settings(RadarSettings, radar_cfg, "radar")
+    capture_points(session.radar_cfg, session.radar_frames(), session.radar_times, settings).save(
+        partial / "frame_points.npz"
+    )
+    try:
+        partial.rename(out)
+    except OSError:  # prepared meanwhile by another process
+        shutil.rmtree(partial, ignore_errors=True)
+    return out_path
+
+
+def prepare_points(
+    sessions: Sequence[Path],
+    radar_cfg: dict,
+    cache_dir: Path,
+    workers: int = 1,
+    on_done: Callable[[Path], None] | None = None,
+) -> list[Path]:
+    """``frame_points.npz`` paths for ``sessions`` (in order), computing the missing ones in ``workers`` processes."""
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    outs = [cache_dir / f"{Path(s).name}_{points_key(Path(s), radar_cfg)}" for s in sessions]
+    todo = [(str(s), str(o)) for s, o in zip(sessions, outs, strict=True) if not (o / "frame_points.npz").is_file()]
+    for o in outs:
+        if (o / "frame_points.npz").is_file() and on_done:
+            on_done(o)
+    if workers <= 1 or len(todo) <= 1:
+        for s, o in todo:
+            prepare_points_one(s, radar_cfg, o)
+            if on_done:
+                on_done(Path(o))
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+            for f in [pool.submit(prepare_points_one, s, radar_cfg, o) for s, o in todo]:
+                done = Path(f.result())
+                if on_done:
+                    on_done(done)
+    return [o / "frame_points.npz" for o in outs]

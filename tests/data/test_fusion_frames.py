@@ -1,0 +1,118 @@
+"""Fusion detection data on a short simulated session: time alignment and counted drops, boxes outside
+the image, recordings that do not overlap, flips that move camera, radar and boxes together, batches."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from radteach.data.fusion_frames import (
+    DetectionTargets,
+    FusionDataModule,
+    FusionFrames,
+    collate_detection,
+    load_fusion_session,
+)
+from radteach.data.radar_image import RadarImageSettings
+from radteach.errors import ConfigError, DataFormatError
+from radteach.io.session import load_ground_truth, load_session
+from radteach.radar.frame_points import FramePoints
+from radteach.tasks.prepare_points import prepare_points
+
+
+@pytest.fixture(scope="module")
+def prepared(tmp_path_factory):
+    from radteach.eval.camera_truth import camera_truth
+    from radteach.sim.cache import cached_sessions
+    from radteach.sim.settings import EnvSettings, SimSettings
+
+    root = tmp_path_factory.mktemp("fusion")
+    (path,) = cached_sessions(SimSettings(seed=9700, duration_s=2.0, num_people=2), EnvSettings(), [9700], root / "s")
+    (points_path,) = prepare_points([path], {}, root / "points")
+    session = load_session(path)
+    truth = camera_truth(session, load_ground_truth(session))
+    return session, FramePoints.load(points_path), DetectionTargets.from_truth(truth), root
+
+
+def test_points_are_cached_per_session_and_cover_every_radar_frame(prepared):
+    session, points, _, root = prepared
+    assert len(points) == session.num_radar_frames and points.count.sum() == len(points.points) > 0
+    np.testing.assert_array_equal(points.t, session.radar_times)
+    assert all((points.frame(i)["frame"] == i).all() for i in range(len(points)))
+    before = next((root / "points").iterdir()).stat().st_mtime_ns
+    (again,) = prepare_points([session.path], {}, root / "points")
+    assert again.parent.stat().st_mtime_ns == before and len(list((root / "points").iterdir())) == 1
+
+
+def test_camera_frames_without_a_radar_frame_are_dropped_and_counted(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets, RadarImageSettings(max_dt_s=0.03), group="g")
+    s = fs.stats
+    late = np.count_nonzero(session.camera_times > session.radar_times[-1] + 0.03)
+    assert s["camera_frames"] == session.num_camera_frames and s["frames_without_radar"] >= late >= 1
+    assert s["frames"] + s["frames_without_radar"] == s["camera_frames"] == len(fs) + s["frames_without_radar"]
+    assert s["points_drawn"] > 0 and s["points_drawn"] + s["points_behind"] + s["points_outside"] == sum(
+        int(points.count[np.argmin(np.abs(points.t - session.camera_times[i]))]) for i in fs.camera_frame
+    )
+    assert sum(len(b) for b in fs.boxes) == np.isin(targets.frame, fs.camera_frame).sum()
+
+
+def test_recordings_that_do_not_overlap_are_an_error(prepared):
+    session, points, targets, _ = prepared
+    shifted = dataclasses.replace(points, t=points.t + 100.0)
+    with pytest.raises(DataFormatError, match="no camera frame has a radar frame within"):
+        load_fusion_session(session, shifted, targets)
+    with pytest.raises(DataFormatError, match="radar point frames"):
+        load_fusion_session(
+            session,
+            dataclasses.replace(points, t=points.t[:5], start=points.start[:5], count=points.count[:5]),
+            targets,
+        )
+
+
+def test_boxes_outside_the_image_are_dropped_and_counted_and_others_clipped(prepared):
+    session, points, _, _ = prepared
+    targets = DetectionTargets(
+        [3, 3, 3], [[400, 10, 500, 50], [-20, 10, 40, 100], [10, 10, 50, 90]], [0, 0, 0], [False, False, True]
+    )
+    fs = load_fusion_session(session, points, targets, frame_stride=3)
+    k = int(np.flatnonzero(fs.camera_frame == 3)[0])
+    assert fs.stats["boxes_dropped"] == 1 and fs.stats["boxes_clipped"] == 1
+    assert fs.boxes[k].tolist() == [[0, 10, 40, 100], [10, 10, 50, 90]] and fs.ignore[k].tolist() == [False, True]
+    assert fs.camera_frame.tolist() == list(range(0, session.num_camera_frames, 3))[: len(fs)]
+
+
+def test_a_flip_moves_camera_image_radar_image_and_boxes_together(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets)
+    plain, flipped = FusionFrames([fs]), FusionFrames([fs], augment=True, seed=0)
+    rng = np.random.default_rng(0)
+    for n in range(6):
+        a, b = plain[n], flipped[n]
+        if rng.random() < 0.5:
+            torch.testing.assert_close(b["image"], a["image"].flip(-1))
+            torch.testing.assert_close(b["radar_image"], a["radar_image"].flip(-1))
+            torch.testing.assert_close(b["boxes"][:, [2, 0]], 320 - a["boxes"][:, [0, 2]])
+        else:
+            torch.testing.assert_close(b["image"], a["image"])
+    item = plain[0]
+    assert item["image"].shape == item["radar_image"].shape == (3, 240, 320) and item["radar_image"].any()
+    bgr = fs.frames[0].astype(np.float32) / 255
+    np.testing.assert_allclose(item["image"][0].numpy(), bgr[..., 2])  # channel 0 is red
+
+
+def test_datamodule_batches_and_disjoint_sessions(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets, frame_stride=2, group="indoor")
+    val, test = dataclasses.replace(fs, name="val"), dataclasses.replace(fs, name="test")
+    dm = FusionDataModule([fs], [val], [test], batch_size=4)
+    batch = next(iter(dm.train_dataloader()))
+    assert batch["image"].shape == batch["radar_image"].shape == (4, 3, 240, 320)
+    assert len(batch["targets"]) == 4 and {m["group"] for m in batch["meta"]} == {"indoor"}
+    assert collate_detection([dm.val_set[0]])["targets"][0]["boxes"].shape[1] == 4
+    assert dm.has_test and not FusionDataModule([fs], [val]).has_test
+    with pytest.raises(ConfigError, match="more than one"):
+        FusionDataModule([fs], [val], [val])
