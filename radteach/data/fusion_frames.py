@@ -212,27 +212,32 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 class FusionDataModule(L.LightningDataModule):
-    """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only);
+    """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only; val and
+    test may be empty);
     batch_size; num_workers: loader processes (0: in the training process); seed: augmentation."""
 
     def __init__(
         self,
         train: Sequence[FusionSession],
-        val: Sequence[FusionSession],
+        val: Sequence[FusionSession] | None = None,
         test: Sequence[FusionSession] | None = None,
         batch_size: int = 8,
         num_workers: int = 0,
         seed: int = 0,
     ):
         super().__init__()
-        names = [s.name for s in (*train, *val, *(test or []))]
+        names = [s.name for s in (*train, *(val or []), *(test or []))]
         if len(set(names)) != len(names):
             raise ConfigError("fusion data: a session is in more than one of train / val / test, expected disjoint")
         self.train_set = FusionFrames(train, augment=True, seed=seed)
-        self.val_set = FusionFrames(val)
+        self.val_set = FusionFrames(val) if val else None
         self.test_set = FusionFrames(test) if test else None
         self.batch_size = int(batch_size)
         self.num_workers = int(num_workers)
+
+    @property
+    def has_val(self) -> bool:
+        return self.val_set is not None
 
     @property
     def has_test(self) -> bool:
@@ -252,6 +257,8 @@ class FusionDataModule(L.LightningDataModule):
         return self._loader(self.train_set, True)
 
     def val_dataloader(self) -> DataLoader:
+        if self.val_set is None:
+            raise ConfigError("fusion data: no validation sessions, expected some (or trainer.limit_val_batches=0)")
         return self._loader(self.val_set, False)
 
     def test_dataloader(self) -> DataLoader:

@@ -1,0 +1,55 @@
+# @package _global_
+# Camera-only YOLOX against RV-YOLOX (camera + radar pseudo-image) on simulated sessions in the four environments.
+# `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=6]`
+# Trains both students identically on the mix of environments (ground-truth person boxes), tests each once on
+# held-out sessions (other seeds), and writes COCO AP / AP50 / AP75 / APs / APm / APl / AR1 / AR10 / AR100
+# overall and per environment, and rv_yolox − yolox, into metrics.json.
+defaults:
+  - /sim: default
+  - /radar: default
+  - override /student: rv_yolox
+  - override /data: null
+  - _self_
+
+job: radteach.tasks.fusion_det.fusion_det
+fusion_det:
+  envs: [indoor_normal, indoor_lowlight, outdoor_near, outdoor_far]
+  students: [yolox, rv_yolox]  # conf/student files; trained identically, the deltas are second − first
+  size: cpu                  # student.size for both: cpu (2 CPU cores), nano, tiny, s, m, l, x (YOLOX's)
+  depth: null                # override the size's multipliers
+  width: null
+  sessions:                  # per environment; seeds first_seed .. in the order train, val, test
+    first_seed: 0
+    train: 3
+    val: 1
+    test: 1
+  frame_stride: 2            # every 2nd camera frame (7.5 Hz): neighbouring frames are nearly the same image
+  batch_size: 8
+  num_workers: 0
+  radar_image:               # radteach.data.radar_image.RadarImageSettings
+    radius_px: 4
+    depth_m: [0.0, 15.0]
+    velocity_mps: [-5.0, 5.0]
+    snr_db: [0.0, 40.0]
+    max_dt_s: 0.05           # one radar frame period at 20 Hz
+  system:                    # radteach.systems.fusion_detection.FusionDetectionSystem
+    score_thresh: 0.01
+    nms_iou: 0.65
+    max_det: 100
+    loss: {}                 # radteach.systems.yolox_loss.YoloxLossSettings
+sim:
+  duration_s: 20.0
+optimizer:
+  lr: 0.003
+  weight_decay: 0.0005
+callbacks:
+  checkpoint:
+    monitor: val/AP50
+    mode: max
+  early_stopping: null
+trainer:
+  max_epochs: 8              # about 13 (yolox) and 18 (rv_yolox) minutes on 2 busy CPU cores at size cpu
+  gradient_clip_val: 10.0
+cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}
+workers: 2                   # processes for simulation and the radar front end
+threads: 1                   # torch threads: on a shared 2-core machine one thread is several times faster than two

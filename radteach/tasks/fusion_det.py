@@ -1,0 +1,201 @@
+"""`train +exp=fusion_det`: camera-only YOLOX against RV-YOLOX (camera + radar) on simulated sessions.
+
+1. Per environment of ``fusion_det.envs``: simulate (or reuse from the cache) train, validation and
+   test sessions, each its own seed (``sessions.first_seed`` .. in that order): a test session is
+   never a window of a training recording.
+2. Per session (cached): every radar frame's point cloud from the radar front end
+   (`tasks.prepare_points`).
+3. Per session: camera frames (every ``frame_stride``-th) with the radar pseudo-image of the nearest
+   radar frame and the ground-truth person boxes (`eval.camera_truth`: the training targets and the
+   measure; nothing at inference reads them). Validation and test frames never flip.
+4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
+   the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions.
+
+metrics.json: ``<student>/test/AP``, ``AP50``, ``AP75``, ``APs``, ``APm``, ``APl``, ``AR1``, ``AR10``,
+``AR100`` over all test sessions and ``<student>/test/<env>/...`` per environment; with two students
+``delta/test/[<env>/]<metric>`` = second − first (rv_yolox − yolox); ``<student>/train/seconds`` and
+``seconds_per_step``; the data's counts ``data/<split>/<count>`` (`FusionSession.stats`).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from radteach.config import config_dir, to_settings
+from radteach.tasks.common import simulated_sessions
+from radteach.tasks.train import run_folder
+
+SPLITS = ("train", "val", "test")
+
+
+def session_seeds(first_seed: int, counts: dict[str, int]) -> dict[str, list[int]]:
+    """The seeds of each split: consecutive from ``first_seed``, train then val then test (disjoint)."""
+    out, seed = {}, int(first_seed)
+    for split in SPLITS:
+        n = int(counts.get(split, 0))
+        out[split] = list(range(seed, seed + n))
+        seed += n
+    return out
+
+
+def _load_sessions(cfg: DictConfig) -> dict[str, list]:
+    """The `FusionSession` lists of each split over every environment."""
+    from radteach.data.fusion_frames import DetectionTargets, load_fusion_session
+    from radteach.data.radar_image import RadarImageSettings
+    from radteach.errors import ConfigError
+    from radteach.eval.camera_truth import camera_truth
+    from radteach.io.session import load_ground_truth, load_session
+    from radteach.radar.frame_points import FramePoints
+    from radteach.tasks.prepare_points import prepare_points
+
+    fd = cfg.fusion_det
+    counts = OmegaConf.to_container(fd.sessions, resolve=True)
+    if int(counts.get("train", 0)) < 1 or int(counts.get("test", 0)) < 1:
+        raise ConfigError(f"fusion_det.sessions is {counts}, expected train >= 1 and test >= 1 sessions per env")
+    seeds = session_seeds(int(counts.get("first_seed", 0)), counts)
+    settings = to_settings(RadarImageSettings, fd.radar_image, "fusion_det.radar_image")
+    radar_cfg = OmegaConf.to_container(cfg.radar, resolve=True)
+    cache = Path(str(cfg.cache_dir)).expanduser()
+    out: dict[str, list] = {s: [] for s in SPLITS}
+    for env_name in fd.envs:
+        env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
+        all_seeds = [s for split in SPLITS for s in seeds[split]]
+        paths = dict(zip(all_seeds, simulated_sessions(cfg, all_seeds, env=env), strict=True))
+        points = dict(
+            zip(
+                all_seeds,
+                prepare_points(list(paths.values()), radar_cfg, cache / "frame_points", workers=int(cfg.workers)),
+                strict=True,
+            )
+        )
+        for split in SPLITS:
+            for seed in seeds[split]:
+                session = load_session(paths[seed])
+                truth = camera_truth(session, load_ground_truth(session))
+                out[split].append(
+                    load_fusion_session(
+                        session,
+                        FramePoints.load(points[seed]),
+                        DetectionTargets.from_truth(truth),
+                        settings,
+                        frame_stride=int(fd.frame_stride),
+                        group=str(env.name),
+                    )
+                )
+    return out
+
+
+def _student(cfg: DictConfig, name: str):
+    from hydra.utils import instantiate
+
+    node = OmegaConf.load(config_dir() / "student" / f"{name}.yaml")
+    fd = cfg.fusion_det
+    overrides = {k: fd[k] for k in ("size", "depth", "width") if fd.get(k) is not None}
+    return instantiate(OmegaConf.merge(node, overrides))
+
+
+def fit_and_test_detector(cfg: DictConfig, name: str, datamodule, out: Path) -> tuple[dict[str, float], Any]:
+    """Train student ``name`` (conf/student/<name>.yaml at ``fusion_det``'s size) and test it once."""
+    import lightning as L
+    from hydra.utils import instantiate
+
+    from radteach.systems.fusion_detection import FusionDetectionSystem
+
+    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    model = _student(cfg, name)
+    trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
+    if not datamodule.has_val:
+        trainer_cfg["limit_val_batches"] = 0
+    steps = len(datamodule.train_dataloader())
+    limit = trainer_cfg.get("limit_train_batches")
+    if limit is not None:
+        steps = min(steps, int(limit)) if limit >= 1 else max(1, int(steps * limit))
+    scheduler = None
+    if cfg.get("scheduler"):
+        sched = OmegaConf.to_container(cfg.scheduler, resolve=True)
+        if "total_steps" in sched and sched["total_steps"] is None:
+            sched["total_steps"] = max(1, steps * int(trainer_cfg["max_epochs"]))
+        scheduler = instantiate(sched)
+    system = FusionDetectionSystem(
+        model=model,
+        optimizer=instantiate(cfg.optimizer),
+        scheduler=scheduler,
+        scheduler_interval="step" if scheduler is not None and "total_steps" in cfg.scheduler else "epoch",
+        **OmegaConf.to_container(cfg.fusion_det.system, resolve=True),
+    )
+    run_dir = out / name
+    callbacks = []
+    for c in (cfg.get("callbacks") or {}).values():
+        if c is None:
+            continue
+        if not datamodule.has_val and "monitor" in c:
+            continue  # nothing to monitor without validation sessions
+        extra = {"dirpath": str(run_dir / "checkpoints")} if "ModelCheckpoint" in c._target_ else {}
+        callbacks.append(instantiate(c, **extra))
+    logger = instantiate(cfg.logger, save_dir=str(run_dir)) if cfg.get("logger") else False
+    trainer = instantiate(
+        OmegaConf.create(trainer_cfg), callbacks=callbacks, logger=logger, default_root_dir=str(run_dir)
+    )
+    start = time.perf_counter()
+    trainer.fit(system, datamodule=datamodule)
+    seconds = time.perf_counter() - start
+    checkpoint = next((c for c in callbacks if isinstance(c, L.pytorch.callbacks.ModelCheckpoint)), None)
+    ckpt = checkpoint.best_model_path if checkpoint is not None and checkpoint.best_model_path else None
+    trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False, verbose=False)
+    metrics = {f"test/{k}": v for k, v in system.last_metrics["test"].items()}
+    metrics["train/seconds"] = seconds
+    metrics["train/steps"] = float(trainer.global_step)
+    metrics["train/seconds_per_step"] = seconds / max(trainer.global_step, 1)
+    metrics["params"] = float(sum(p.numel() for p in model.parameters()))
+    if checkpoint is not None and checkpoint.best_model_score is not None:
+        metrics["val/best_AP50"] = float(checkpoint.best_model_score)
+    return {f"{name}/{k}": float(v) for k, v in metrics.items()}, system
+
+
+def fusion_det(cfg: DictConfig) -> dict[str, float]:
+    """The job function named by ``exp/fusion_det.yaml`` (called by `tasks.train.train`)."""
+    from radteach.data.fusion_frames import FusionDataModule
+
+    out = run_folder(cfg)
+    sessions = _load_sessions(cfg)
+    fd = cfg.fusion_det
+    datamodule = FusionDataModule(
+        sessions["train"],
+        sessions["val"],
+        sessions["test"],
+        batch_size=int(fd.batch_size),
+        num_workers=int(fd.get("num_workers") or 0),
+        seed=int(cfg.seed),
+    )
+    metrics: dict[str, float] = {}
+    for split in SPLITS:
+        metrics[f"sessions/{split}"] = float(len(sessions[split]))
+        for s in sessions[split]:
+            for k, v in s.stats.items():
+                metrics[f"data/{split}/{k}"] = metrics.get(f"data/{split}/{k}", 0.0) + float(v)
+    students = list(fd.students)
+    for name in students:
+        result, _ = fit_and_test_detector(cfg, name, datamodule, out)
+        metrics.update(result)
+    if len(students) == 2:
+        a, b = students
+        for key in [k for k in metrics if k.startswith(f"{a}/test/")]:
+            other = f"{b}/{key[len(a) + 1 :]}"
+            if other in metrics and metrics[key] >= 0 and metrics[other] >= 0:  # COCO's −1: not defined
+                metrics[f"delta/{key[len(a) + 1 :]}"] = metrics[other] - metrics[key]
+    print_table(metrics, students, [str(e) for e in fd.envs])
+    return metrics
+
+
+def print_table(metrics: dict[str, float], students: list[str], envs: list[str]) -> None:
+    """AP50, AP, APs and AR100 per environment and student."""
+    cols = ("AP50", "AP", "APs", "AR100")
+    print(f"{'':18s} {'student':10s} " + " ".join(f"{c:>7s}" for c in cols))
+    for env in ["", *envs]:
+        for s in students:
+            row = [metrics.get(f"{s}/test/{env + '/' if env else ''}{c}", float("nan")) for c in cols]
+            print(f"{env or 'all':18s} {s:10s} " + " ".join(f"{v:7.3f}" for v in row))

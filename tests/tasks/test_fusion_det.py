@@ -1,0 +1,67 @@
+"""The fusion detection experiment in smoke mode: both students, per-environment COCO metrics, deltas."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from radteach.config import compose
+from radteach.errors import ConfigError
+from radteach.tasks.fusion_det import session_seeds
+from radteach.tasks.train import train
+
+NAMES = ("AP", "AP50", "AP75", "APs", "APm", "APl", "AR1", "AR10", "AR100")
+
+
+def test_split_seeds_are_disjoint_sessions():
+    seeds = session_seeds(5, {"train": 3, "val": 1, "test": 2})
+    assert seeds == {"train": [5, 6, 7], "val": [8], "test": [9, 10]}
+
+
+def smoke(tmp_path, *overrides: str):
+    return compose(
+        "train",
+        [
+            "+exp=fusion_det",
+            "+debug=fast",
+            "fusion_det.envs=[indoor_normal,indoor_lowlight]",
+            "fusion_det.sessions.train=1",
+            "fusion_det.sessions.val=0",
+            "fusion_det.sessions.test=1",
+            "fusion_det.sessions.first_seed=9800",
+            "fusion_det.frame_stride=4",
+            "fusion_det.batch_size=2",
+            "sim.duration_s=2",
+            "sim.num_people=1",
+            "trainer.limit_train_batches=2",
+            "trainer.limit_test_batches=null",
+            f"cache_dir={tmp_path / 'cache'}",
+            f"out={tmp_path / 'run'}",
+            "logger=csv",
+            "workers=1",
+            *overrides,
+        ],
+    )
+
+
+def test_fusion_det_runs_end_to_end_in_smoke_mode(tmp_path):
+    metrics = train(smoke(tmp_path))
+    for student in ("yolox", "rv_yolox"):
+        for env in ("", "indoor_normal/", "indoor_lowlight/"):
+            for name in NAMES:
+                value = metrics[f"{student}/test/{env}{name}"]
+                assert value == -1 or 0.0 <= value <= 1.0, (student, env, name)
+        assert metrics[f"{student}/train/steps"] == 2 and metrics[f"{student}/train/seconds_per_step"] > 0
+    assert metrics["rv_yolox/params"] > metrics["yolox/params"]
+    assert metrics["sessions/train"] == metrics["sessions/test"] == 2 and metrics["sessions/val"] == 0
+    assert metrics["data/test/frames"] + metrics["data/test/frames_without_radar"] == metrics["data/test/camera_frames"]
+    if metrics["yolox/test/AP50"] >= 0 and metrics["rv_yolox/test/AP50"] >= 0:
+        assert metrics["delta/test/AP50"] == pytest.approx(metrics["rv_yolox/test/AP50"] - metrics["yolox/test/AP50"])
+    saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert saved == pytest.approx(metrics)
+
+
+def test_fusion_det_needs_train_and_test_sessions(tmp_path):
+    with pytest.raises(ConfigError, match="fusion_det.sessions"):
+        train(smoke(tmp_path, "fusion_det.sessions.test=0"))
