@@ -53,10 +53,16 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
     test the best checkpoint once if the datamodule has a test set. Metric keys get ``prefix``; the
     test confusion matrix goes to ``out/confusion_<prefix>test.png``."""
     import lightning as L
+    from hydra.utils import get_class
 
+    from radteach.errors import ConfigError
     from radteach.eval.figures import save_confusion
     from radteach.systems.classification import ClassificationSystem
 
+    if getattr(get_class(str(cfg.student._target_)), "task", "classification") == "detection":
+        raise ConfigError(
+            f"student is {cfg.student._target_}, a detector; expected a classifier (detectors: +exp=fusion_det)"
+        )
     start = time.perf_counter()
     datamodule.setup("fit")
     model = instantiate(cfg.student, num_classes=datamodule.num_classes, in_features=datamodule.num_features)

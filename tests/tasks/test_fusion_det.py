@@ -65,3 +65,11 @@ def test_fusion_det_runs_end_to_end_in_smoke_mode(tmp_path):
 def test_fusion_det_needs_train_and_test_sessions(tmp_path):
     with pytest.raises(ConfigError, match="fusion_det.sessions"):
         train(smoke(tmp_path, "fusion_det.sessions.test=0"))
+
+
+def test_a_detector_student_in_a_classification_experiment_is_a_config_error(tmp_path):
+    from radteach.tasks.train import fit_and_test
+
+    cfg = compose("train", ["student=yolox", f"out={tmp_path}"])
+    with pytest.raises(ConfigError, match="a detector; expected a classifier"):
+        fit_and_test(cfg, datamodule=None, out=tmp_path)
