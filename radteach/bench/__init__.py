@@ -11,6 +11,7 @@ PARTS = {
     "teacher": ("radteach.bench.teacher", "camera teacher frames/s at 320x240 (detector, pose, tracker, activity)"),
     "label": ("radteach.bench.label", "labeler samples/s, and of the whole DSP + teacher + labeler chain"),
     "radhar": ("radteach.bench.radhar", "RadHAR root: parse seconds cold (fresh cache) and warm, voxels/window"),
+    "detect": ("radteach.bench.detect", "fusion detectors (yolox, rv_yolox) frames/s at 320x240"),
 }
 
 

@@ -1,0 +1,89 @@
+"""`radteach bench detect`: frames/s of the fusion detectors (yolox, rv_yolox) at 320×240 on this machine.
+
+Per student of conf/student (default yolox and rv_yolox) at ``--size``: inference frames/s of one
+frame at a time (``--batch``), network plus decoding and NMS (`models.yolox.detect`), after warm-up
+frames; for rv_yolox also the seconds to draw the radar pseudo-image of a frame of ``--points``
+points (`data.radar_image`). Inputs are random (the cost does not depend on the content).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+import torch
+
+
+def _radar_draw_seconds(points: int, repeats: int = 50) -> float:
+    from radteach.data.radar_image import RadarImager, RadarImageSettings
+    from radteach.io.points import points_from_xyz
+
+    rng = np.random.default_rng(0)
+    xyz = np.column_stack([rng.uniform(-2, 2, points), rng.uniform(1, 8, points), rng.uniform(-1, 1, points)])
+    pts = points_from_xyz(*xyz.T, rng.normal(0, 2, points), rng.uniform(5, 30, points), 0, 0.0)
+    K = [[228.5, 0.0, 159.5], [0.0, 228.5, 119.5], [0.0, 0.0, 1.0]]
+    imager = RadarImager(K, [0] * 5, [[1, 0, 0], [0, 0, -1], [0, 1, 0]], [0, 0, 0], 320, 240, RadarImageSettings())
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        imager.image(pts)
+    return (time.perf_counter() - t0) / repeats
+
+
+def main(argv: list[str]) -> int:
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    from radteach.config import config_dir
+    from radteach.models.yolox import detect
+
+    parser = argparse.ArgumentParser(
+        prog="radteach bench detect", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--students", nargs="+", default=["yolox", "rv_yolox"], help="conf/student names")
+    parser.add_argument("--size", default="cpu", help="student.size: cpu, nano, tiny, s, m, l, x (default cpu)")
+    parser.add_argument("--frames", type=int, default=50, help="timed frames per student (default 50)")
+    parser.add_argument("--warmup", type=int, default=5, help="untimed frames first (default 5)")
+    parser.add_argument("--batch", type=int, default=1, help="frames per forward pass (default 1)")
+    parser.add_argument("--width", type=int, default=320)
+    parser.add_argument("--height", type=int, default=240)
+    parser.add_argument("--points", type=int, default=64, help="radar points per frame for the drawing time")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = parser.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    result: dict = {
+        "size": args.size,
+        "image": [args.width, args.height],
+        "batch": args.batch,
+        "threads": torch.get_num_threads(),
+        "machine": platform.platform(),
+        "cpus": os.cpu_count(),
+    }
+    for name in args.students:
+        node = OmegaConf.merge(OmegaConf.load(config_dir() / "student" / f"{name}.yaml"), {"size": args.size})
+        model = instantiate(node).eval()
+        batch = {k: torch.rand(args.batch, *s[:1], args.height, args.width) for k, s in model.input_spec.shapes.items()}
+        with torch.inference_mode():
+            for _ in range(max(0, args.warmup)):
+                detect(model(batch), (args.width, args.height))
+            t0 = time.perf_counter()
+            calls = max(1, args.frames // args.batch)
+            for _ in range(calls):
+                detect(model(batch), (args.width, args.height))
+            seconds = time.perf_counter() - t0
+        result[f"{name}/frames_per_s"] = calls * args.batch / seconds
+        result[f"{name}/params"] = sum(p.numel() for p in model.parameters())
+        if model.input_spec.shapes.get("radar_image"):
+            result[f"{name}/radar_image_s"] = _radar_draw_seconds(args.points)
+    for k, v in result.items():
+        print(f"{k:26s} {v:.4f}" if isinstance(v, float) else f"{k:26s} {v}")
+    if args.json:
+        with open(args.json, "x") as f:
+            json.dump(result, f, indent=2)
+    return 0
