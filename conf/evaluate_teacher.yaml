@@ -5,7 +5,7 @@ defaults:
   - env: indoor_normal
   - teacher: default
   - _self_
-seeds: [9000, 9001, 9002]    # evaluation sessions (teacher_synth trains on seeds from 1000)
+seeds: [9000, 9001, 9002, 9003, 9004, 9005, 9006, 9007, 9008, 9009]  # evaluation sessions (teacher_synth trains from 1000)
 sim:
   duration_s: 20.0
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}/sessions

@@ -9,11 +9,18 @@ defaults:
 
 job: radteach.tasks.teacher_synth.teacher_synth
 teacher_synth:
-  envs: [indoor_normal, outdoor_near, outdoor_far]   # normal light only: the teacher is not told about the dark
+  # Rendered sessions for the detector and pose network. Normal light only: the teacher is not told
+  # about the dark. The shipped weights are indoor's: with ~8 CPU-minutes a network, a mix with the
+  # outdoor scenes (people 20-40 px tall) reached val AP50 0.44 / PCK 0.43 over the three scenes, indoor
+  # alone 0.999 / 0.93 (experiments/teacher.md); retrain with envs=[outdoor_near, outdoor_far] for outdoors.
+  envs: [indoor_normal]
   first_seed: 1000           # training sessions use seeds first_seed ..; experiments use 0 .., evaluation 9000 ..
-  train_sessions_per_env: 4
+  train_sessions_per_env: 23
   val_sessions_per_env: 1
-  kinematic_sessions_per_env: 20   # extra, renderless sessions (truth only) for the activity network
+  # Extra, renderless sessions (truth only) for the activity network, which needs far more people;
+  # the activity network works from normalised keypoints and floor motion, so all scenes help it.
+  kinematic_envs: [indoor_normal, outdoor_near, outdoor_far]
+  kinematic_sessions_per_env: 20
   kinematic_seed_offset: 100       # their seeds: first_seed + offset * (env index + 1) ..
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
   pose: {}                   # radteach.camera.train_synthetic.PoseTrainSettings

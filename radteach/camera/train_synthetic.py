@@ -44,7 +44,10 @@ class DetectorTrainSettings:
     one-cycle schedule. max_time_s: hard stop (s) whatever the epochs. num_threads: torch CPU threads
     of the training process; num_workers: data-loading processes (1 + 1 keeps two cores busy).
     paste_prob: share of frames that get people pasted from other moments of their session (needs
-    ``frame_session``).
+    ``frame_session``). lying_boost: frames with n people lying are drawn 1 + lying_boost · n times
+    as often, and lying people are pasted as often more (falls are rare and matter). near_prob:
+    share of the pastes that overlap someone already in the frame (occlusion). precision:
+    Lightning's, or ``auto`` (`cpu_precision`).
     score_threshold: for the validation AP. seed: weights and augmentation. progress: show
     Lightning's progress bar.
     """
@@ -52,15 +55,18 @@ class DetectorTrainSettings:
     width: int = 16
     head_width: int = 32
     input_scale: float = 0.5
-    epochs: int = 12
-    batch_size: int = 32
-    samples_per_epoch: int | None = None
+    epochs: int = 22
+    batch_size: int = 16
+    samples_per_epoch: int | None = 1500
     lr: float = 3e-3
     weight_decay: float = 1e-4
-    max_time_s: float = 420.0
+    max_time_s: float = 900.0
     num_threads: int = 1
     num_workers: int = 1
-    paste_prob: float = 0.5
+    paste_prob: float = 0.6
+    lying_boost: float = 2.0
+    near_prob: float = 0.3
+    precision: str = "auto"
     score_threshold: float = 0.05
     seed: int = 0
     progress: bool = False
@@ -70,35 +76,57 @@ class DetectorTrainSettings:
 class PoseTrainSettings:
     """Settings of `train_pose`.
 
-    width, input_height, input_width, decoder_width: `TinyPoseNet`'s. margin: box enlargement of the
-    crops (stored in the weights' meta, used by `SyntheticPose`). sigma: target Gaussian (heatmap
-    cells). box_jitter: relative box noise in training. Others as `DetectorTrainSettings`.
+    width, input_height, input_width, decoder_width, output_stride: `TinyPoseNet`'s. margin: box
+    enlargement of the crops (stored in the weights' meta, used by `SyntheticPose`). sigma: target Gaussian (heatmap
+    cells). box_jitter: relative box noise in training. loss: ``kl`` or ``mse`` (`HeatmapPoseSystem`).
+    rotate_deg, rotate_prob: rotation augmentation. lying_boost: lying people are drawn
+    1 + lying_boost times as often.
+    Others as `DetectorTrainSettings`.
     """
 
-    width: int = 16
-    input_height: int = 64
+    width: int = 24
+    input_height: int = 96
     input_width: int = 64
     decoder_width: int = 48
+    output_stride: int = 4
     margin: float = 1.2
     sigma: float = 1.0
     box_jitter: float = 0.12
-    epochs: int = 12
-    batch_size: int = 64
-    samples_per_epoch: int | None = None
+    epochs: int = 18
+    batch_size: int = 32
+    samples_per_epoch: int | None = 3000
     lr: float = 3e-3
     weight_decay: float = 1e-4
-    max_time_s: float = 360.0
+    max_time_s: float = 900.0
     num_threads: int = 1
     num_workers: int = 1
-    paste_prob: float = 0.3
+    paste_prob: float = 0.5
+    loss: str = "kl"
+    rotate_deg: float = 20.0
+    rotate_prob: float = 0.0
+    lying_boost: float = 2.0
+    precision: str = "auto"
     seed: int = 0
     progress: bool = False
 
 
-def _trainer(epochs: int, max_time_s: float, progress: bool) -> L.Trainer:
+def cpu_precision(precision: str) -> str:
+    """Lightning's precision for ``auto``: ``bf16-mixed`` where the CPU has bfloat16 matrix units (AMX or
+    AVX512-BF16: twice as fast for these small convolutions), else ``32-true``; other values pass through."""
+    if precision != "auto":
+        return precision
+    try:
+        fast = torch.cpu._is_amx_tile_supported() or torch.cpu._is_avx512_bf16_supported()
+    except AttributeError:  # private helpers of torch.cpu; without them stay exact
+        fast = False
+    return "bf16-mixed" if fast else "32-true"
+
+
+def _trainer(epochs: int, max_time_s: float, progress: bool, precision: str) -> L.Trainer:
     return L.Trainer(
         accelerator="cpu",
         devices=1,
+        precision=cpu_precision(precision),
         max_epochs=epochs,
         max_time=timedelta(seconds=float(max_time_s)),
         logger=False,
@@ -114,8 +142,10 @@ def _worker_init(worker_id: int) -> None:
     cv2.setNumThreads(1)
 
 
-def _loader(dataset: Any, batch_size: int, samples: int | None, seed: int, workers: int) -> DataLoader:
-    sampler = EpochSampler(len(dataset), samples, seed)
+def _loader(
+    dataset: Any, batch_size: int, samples: int | None, seed: int, workers: int, weights: np.ndarray | None = None
+) -> DataLoader:
+    sampler = EpochSampler(len(dataset), samples, seed, weights)
     n = len(sampler)
     # workers fork and share the in-memory frames; a persistent worker keeps its copy-on-write pages
     return DataLoader(
@@ -161,7 +191,7 @@ def train_detector(
     torch.set_num_threads(s.num_threads)
     L.seed_everything(s.seed, verbose=False)
     kwargs = {"width": s.width, "head_width": s.head_width, "input_scale": s.input_scale}
-    model = TinyCenterNet(**kwargs)
+    model = TinyCenterNet(**kwargs).to(memory_format=torch.channels_last)
     data = DetectionFrames(
         frames,
         targets,
@@ -170,17 +200,21 @@ def train_detector(
         seed=s.seed,
         frame_session=frame_session,
         paste_prob=s.paste_prob,
+        lying_boost=s.lying_boost,
+        near_prob=s.near_prob,
     )
-    loader = _loader(data, s.batch_size, s.samples_per_epoch, s.seed, s.num_workers)
+    weights = data.sample_weights(s.lying_boost) if s.lying_boost > 0 else None
+    loader = _loader(data, s.batch_size, s.samples_per_epoch, s.seed, s.num_workers, weights)
     opt, sched = _optim(s.lr, s.weight_decay, s.epochs * len(loader))
     system = CenterNetSystem(model, opt, sched)
-    trainer = _trainer(s.epochs, s.max_time_s, s.progress)
+    trainer = _trainer(s.epochs, s.max_time_s, s.progress, s.precision)
     t0 = time.perf_counter()
     with warnings.catch_warnings():  # in-process loading is deliberate: the frames are in memory
         warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+        warnings.filterwarnings("ignore", message=".*no `val_dataloader`.*")
         trainer.fit(system, loader)
     elapsed = time.perf_counter() - t0
-    model.eval()
+    model = model.to(memory_format=torch.contiguous_format).eval()
     metrics = {
         "train/loss": float(trainer.callback_metrics.get("train/loss", math.nan)),
         "train/time_s": elapsed,
@@ -226,8 +260,9 @@ def train_pose(
         "input_height": s.input_height,
         "input_width": s.input_width,
         "decoder_width": s.decoder_width,
+        "output_stride": s.output_stride,
     }
-    model = TinyPoseNet(**kwargs)
+    model = TinyPoseNet(**kwargs).to(memory_format=torch.channels_last)
     data = PoseCrops(
         frames,
         targets,
@@ -240,19 +275,24 @@ def train_pose(
         seed=s.seed,
         frame_session=frame_session,
         paste_prob=s.paste_prob,
+        rotate_deg=s.rotate_deg,
+        rotate_prob=s.rotate_prob,
+        output_stride=s.output_stride,
     )
     if len(data) == 0:
         raise ConfigError("train_pose: no person with enough visible keypoints in the training frames")
-    loader = _loader(data, s.batch_size, s.samples_per_epoch, s.seed, s.num_workers)
+    weights = data.sample_weights(s.lying_boost) if s.lying_boost > 0 else None
+    loader = _loader(data, s.batch_size, s.samples_per_epoch, s.seed, s.num_workers, weights)
     opt, sched = _optim(s.lr, s.weight_decay, s.epochs * len(loader))
-    system = HeatmapPoseSystem(model, opt, sched)
-    trainer = _trainer(s.epochs, s.max_time_s, s.progress)
+    system = HeatmapPoseSystem(model, opt, sched, loss=s.loss)
+    trainer = _trainer(s.epochs, s.max_time_s, s.progress, s.precision)
     t0 = time.perf_counter()
     with warnings.catch_warnings():  # in-process loading is deliberate: the frames are in memory
         warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+        warnings.filterwarnings("ignore", message=".*no `val_dataloader`.*")
         trainer.fit(system, loader)
     elapsed = time.perf_counter() - t0
-    model.eval()
+    model = model.to(memory_format=torch.contiguous_format).eval()
     metrics = {
         "train/loss": float(trainer.callback_metrics.get("train/loss", math.nan)),
         "train/time_s": elapsed,

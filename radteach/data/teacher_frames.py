@@ -98,7 +98,8 @@ class PeoplePaster:
     bottom is lower in the image (nearer the camera) is in front. Keypoints that end up behind
     someone become visibility 1; a person mostly covered becomes ``ignore``.
 
-    frame_session: int64 [N], the session of each frame (`stack_sessions`).
+    frame_session: int64 [N], the session of each frame (`stack_sessions`). lying_boost: lying
+    people (box wider than tall) are drawn as donors (1 + lying_boost) times as often.
     """
 
     def __init__(
@@ -109,6 +110,7 @@ class PeoplePaster:
         threshold: int = 28,
         background_frames: int = 48,
         min_keypoints: int = 6,
+        lying_boost: float = 2.0,
     ):
         self.frames = frames
         self.targets = targets
@@ -133,6 +135,8 @@ class PeoplePaster:
             others = [o for o in self.rows_of[targets.frame[r]] if o != r]
             if not others or not _overlaps(targets.box[r], targets.box[others]).any():
                 donors.append(r)
+        # falls are rare but matter: lying donors are drawn (1 + lying_boost) times as often
+        self.donor_weight = 1.0 + lying_boost * is_lying(targets.box)
         self.donors_of = {
             int(s): np.array([r for r in donors if self.session[targets.frame[r]] == s], np.int64)
             for s in self.background
@@ -153,40 +157,73 @@ class PeoplePaster:
         return mask
 
     def __call__(
-        self, i: int, rng: np.random.Generator, max_people: int = 2
+        self, i: int, rng: np.random.Generator, max_people: int = 2, near: int | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Frame ``i`` with 1..max_people pasted: ``(image, boxes [n, 4], keypoints [n, 17, 3], ignore [n])``."""
+        """Frame ``i`` with 1..max_people pasted: ``(image, boxes [n, 4], keypoints [n, 17, 3], ignore [n])``,
+        its own people first, in ``rows_of[i]`` order.
+
+        near: a row of frame ``i``; the donors are then moved and scaled to overlap that person
+        (half a box to either side, in front or behind at random), the distractors a top-down pose
+        network must learn to ignore. Otherwise donors stay where they were in their own frame.
+        """
         rows = self.rows_of[i]
         img = self.frames[i].copy()
-        boxes = [self.targets.box[r].copy() for r in rows]
+        boxes = [self.targets.box[r].astype(np.float64) for r in rows]
         kps = [self.targets.keypoints[r].copy() for r in rows]
         ignore = [bool(self.targets.ignore[r]) for r in rows]
         masks = [self.person_mask(i, img, b) for b in boxes]
         donors = self.donors_of.get(int(self.session[i]), np.zeros(0, np.int64))
         donors = donors[self.targets.frame[donors] != i]
-        for r in rng.choice(donors, size=min(len(donors), int(rng.integers(1, max_people + 1))), replace=False):
+        if len(donors) == 0:
+            max_people = 0
+        p = self.donor_weight[donors] / self.donor_weight[donors].sum() if len(donors) else None
+        for r in rng.choice(donors, size=min(len(donors), int(rng.integers(1, max_people + 1))), replace=False, p=p):
             j = self.targets.frame[r]
-            box = self.targets.box[r]
-            mask = self.person_mask(j, self.frames[j], box)
+            box = self.targets.box[r].astype(np.float64)
+            src = self.frames[j]
+            mask = self.person_mask(j, src, box)
             area = float(np.prod(box[2:] - box[:2]))
             if mask.sum() < 0.2 * area:
                 continue  # still for most of the session: part of the median background
-            in_front = np.zeros_like(mask)
-            for b, m in zip(boxes, masks, strict=True):
-                if b[3] > box[3]:
-                    in_front |= m
-            paste = mask & ~in_front
-            img[paste] = self.frames[j][paste]
             kp = self.targets.keypoints[r].copy()
+            if near is None:
+                front_of = [b[3] <= box[3] for b in boxes]  # lower box bottom: nearer the camera
+            else:
+                target = self.targets.box[near].astype(np.float64)
+                k = np.clip(np.sqrt(np.prod(target[2:] - target[:2]) / area) * rng.uniform(0.85, 1.15), 0.5, 2.0)
+                tw, th = target[2:] - target[:2]
+                c_new = 0.5 * (target[:2] + target[2:]) + [
+                    rng.choice([-1, 1]) * rng.uniform(0.3, 0.8) * tw,
+                    rng.uniform(-0.15, 0.15) * th,
+                ]
+                m = np.array([[k, 0, 0], [0, k, 0]], np.float64)
+                m[:, 2] = c_new - k * 0.5 * (box[:2] + box[2:])
+                size = (self.width, self.height)
+                src = cv2.warpAffine(src, m, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+                mask = cv2.warpAffine(mask.astype(np.uint8), m, size, flags=cv2.INTER_NEAREST) > 0
+                box = np.concatenate([box[:2] * k + m[:, 2], box[2:] * k + m[:, 2]])
+                kp[:, :2] = kp[:, :2] * k + m[:, 2]
+                kp[(kp[:, 0] < 0) | (kp[:, 0] > self.width - 1) | (kp[:, 1] < 0) | (kp[:, 1] > self.height - 1), 2] = 0
+                box = np.clip(box, 0, [self.width, self.height, self.width, self.height])
+                if box[2] - box[0] < 2 or box[3] - box[1] < 2:
+                    continue
+                in_front_all = bool(rng.random() < 0.5)
+                front_of = [in_front_all] * len(boxes)
+            in_front = np.zeros_like(mask)
+            for m_, front in zip(masks, front_of, strict=True):
+                if not front:
+                    in_front |= m_
+            paste = mask & ~in_front
+            img[paste] = src[paste]
             _hide(kp, in_front)
-            for k, (b, m) in enumerate(zip(boxes, masks, strict=True)):
-                if b[3] <= box[3]:
-                    _hide(kps[k], paste)
-                    covered = np.count_nonzero(m & paste)
-                    masks[k] = m & ~paste
-                    if covered > 0.7 * max(np.count_nonzero(m), 1):
-                        ignore[k] = True
-            boxes.append(box.copy())
+            for q, (m_, front) in enumerate(zip(masks, front_of, strict=True)):
+                if front:
+                    _hide(kps[q], paste)
+                    covered = np.count_nonzero(m_ & paste)
+                    masks[q] = m_ & ~paste
+                    if covered > 0.7 * max(np.count_nonzero(m_), 1):
+                        ignore[q] = True
+            boxes.append(box)
             kps.append(kp)
             ignore.append(bool(paste.sum() < 0.3 * mask.sum()))
             masks.append(paste)
@@ -197,6 +234,12 @@ class PeoplePaster:
             np.asarray(kps, np.float32).reshape(n, 17, 3),
             np.asarray(ignore, bool).reshape(n),
         )
+
+
+def is_lying(boxes: np.ndarray) -> np.ndarray:
+    """bool [n]: boxes wider than tall (people lying or fallen)."""
+    boxes = np.asarray(boxes).reshape(-1, 4)
+    return (boxes[:, 2] - boxes[:, 0]) > (boxes[:, 3] - boxes[:, 1])
 
 
 def _overlaps(box: np.ndarray, others: np.ndarray) -> np.ndarray:
@@ -215,19 +258,22 @@ def _hide(kp: np.ndarray, cover: np.ndarray) -> None:
 
 
 class EpochSampler(Sampler[int]):
-    """Random ``num_samples`` of ``size`` items per epoch, as keys ``epoch · size + item`` (see `DetectionFrames`)."""
+    """Random ``num_samples`` of ``size`` items per epoch (without replacement, with probabilities ∝
+    ``weights`` when given), as keys ``epoch · size + item`` (see `DetectionFrames`)."""
 
-    def __init__(self, size: int, num_samples: int | None = None, seed: int = 0):
+    def __init__(self, size: int, num_samples: int | None = None, seed: int = 0, weights: np.ndarray | None = None):
         self.size = int(size)
         self.num_samples = self.size if num_samples is None else min(int(num_samples), self.size)
         self.seed = seed
         self.epoch = 0
+        self.p = None if weights is None else np.asarray(weights, np.float64) / np.sum(weights)
 
     def __len__(self) -> int:
         return self.num_samples
 
     def __iter__(self) -> Iterator[int]:
-        perm = np.random.default_rng([self.seed, self.epoch]).permutation(self.size)[: self.num_samples]
+        rng = np.random.default_rng([self.seed, self.epoch])
+        perm = rng.choice(self.size, self.num_samples, replace=False, p=self.p)
         base = self.epoch * self.size
         self.epoch += 1
         return iter((base + perm).tolist())
@@ -276,7 +322,8 @@ class DetectionFrames(Dataset):
     ``seed``, the item and the epoch: key ``k`` is item ``k % len`` in epoch ``k // len`` (what
     `EpochSampler` yields, so that worker processes need no shared epoch counter). frame_session:
     the session of each frame; given, training also pastes people from other moments of the
-    session (`PeoplePaster`) into a share ``paste_prob`` of the frames.
+    session (`PeoplePaster`, with ``lying_boost``) into a share ``paste_prob`` of the frames; a share
+    ``near_prob`` of those pastes overlaps someone already there (occlusion).
     """
 
     def __init__(
@@ -289,11 +336,18 @@ class DetectionFrames(Dataset):
         seed: int = 0,
         frame_session: np.ndarray | None = None,
         paste_prob: float = 0.5,
+        lying_boost: float = 2.0,
+        near_prob: float = 0.3,
     ):
         self.frames = _check_frames(frames)
         self.targets = targets
-        self.paster = PeoplePaster(frames, targets, frame_session) if augment and frame_session is not None else None
+        self.paster = (
+            PeoplePaster(frames, targets, frame_session, lying_boost=lying_boost)
+            if augment and frame_session is not None
+            else None
+        )
         self.paste_prob = paste_prob
+        self.near_prob = near_prob
         self.rows_of = [[] for _ in range(len(frames))]
         for r, f in enumerate(targets.frame):
             self.rows_of[f].append(r)
@@ -310,6 +364,12 @@ class DetectionFrames(Dataset):
     def __len__(self) -> int:
         return len(self.frames)
 
+    def sample_weights(self, lying_boost: float = 2.0) -> np.ndarray:
+        """float64 [N]: frames holding n lying (non-ignored) people weigh 1 + lying_boost · n (for `EpochSampler`)."""
+        t = self.targets
+        n = np.bincount(t.frame[is_lying(t.box) & ~t.ignore], minlength=len(self.frames))
+        return 1.0 + lying_boost * n
+
     def __getitem__(self, key: int) -> dict[str, torch.Tensor]:
         epoch, i = divmod(int(key), len(self))
         rng = np.random.default_rng([self.seed, epoch, i])
@@ -318,7 +378,8 @@ class DetectionFrames(Dataset):
         boxes = self.targets.box[rows].astype(np.float64).reshape(-1, 4)
         ignore = self.targets.ignore[rows].copy()
         if self.paster is not None and rng.random() < self.paste_prob:
-            img, boxes, _, ignore = self.paster(i, rng)
+            near = int(rng.choice(rows)) if rows and rng.random() < self.near_prob else None
+            img, boxes, _, ignore = self.paster(i, rng, max_people=1 if near is not None else 2, near=near)
             boxes = boxes.astype(np.float64)
         s = self.scale
         m = np.array([[s, 0, 0], [0, s, 0]], dtype=np.float64)
@@ -388,13 +449,14 @@ class DetectionFrames(Dataset):
 
 
 class PoseCrops(Dataset):
-    """Person crops → 17 keypoint heatmaps at stride 2 of the crop.
+    """Person crops → 17 keypoint heatmaps at ``output_stride`` (the network's) of the crop.
 
     One item per usable person (not ignored, at least ``min_keypoints`` keypoints in the image).
-    Item: ``image`` [3, H, W] (0..1), ``heatmap`` [17, H/2, W/2] (Gaussians of peak 1, ``sigma``
+    Item: ``image`` [3, H, W] (0..1), ``heatmap`` [17, H/s, W/s] (Gaussians of peak 1, ``sigma``
     cells), ``weight`` [17] (1 seen, ``hidden_weight`` hidden behind someone, 0 outside the image or
     the crop); keys as in `DetectionFrames`. Training jitters the box (scale ``±box_jitter``, shift)
-    as a detector would, flips, and applies the photometric jitter. margin: box enlargement before
+    as a detector would, rotates a share ``rotate_prob`` of the crops by up to ±``rotate_deg``, flips,
+    and applies the photometric jitter. margin: box enlargement before
     padding to the crop's aspect (the same as `radteach.camera.pose.SyntheticPose`). frame_session:
     as in `DetectionFrames` (people pasted into a share ``paste_prob`` of the crops' frames,
     occluding some).
@@ -404,7 +466,7 @@ class PoseCrops(Dataset):
         self,
         frames: np.ndarray,
         targets: FrameTargets,
-        input_height: int = 64,
+        input_height: int = 96,
         input_width: int = 64,
         margin: float = 1.2,
         sigma: float = 1.0,
@@ -415,11 +477,17 @@ class PoseCrops(Dataset):
         seed: int = 0,
         frame_session: np.ndarray | None = None,
         paste_prob: float = 0.3,
+        rotate_deg: float = 20.0,
+        rotate_prob: float = 0.0,
+        output_stride: int = 4,
     ):
         self.frames = _check_frames(frames)
         self.targets = targets
         self.paster = PeoplePaster(frames, targets, frame_session) if augment and frame_session is not None else None
         self.paste_prob = paste_prob
+        self.rotate_deg = rotate_deg
+        self.rotate_prob = rotate_prob
+        self.stride = int(output_stride)
         usable = (~targets.ignore) & ((targets.keypoints[:, :, 2] > 0).sum(1) >= min_keypoints)
         self.rows = np.flatnonzero(usable)
         self.h, self.w = int(input_height), int(input_width)
@@ -433,6 +501,10 @@ class PoseCrops(Dataset):
     def __len__(self) -> int:
         return len(self.rows)
 
+    def sample_weights(self, lying_boost: float = 2.0) -> np.ndarray:
+        """float64 [len]: lying people weigh 1 + lying_boost (for `EpochSampler`)."""
+        return 1.0 + lying_boost * is_lying(self.targets.box[self.rows])
+
     def __getitem__(self, key: int) -> dict[str, torch.Tensor]:
         epoch, i = divmod(int(key), len(self))
         r = self.rows[i]
@@ -443,7 +515,7 @@ class PoseCrops(Dataset):
         flip = False
         if self.paster is not None and rng.random() < self.paste_prob:  # someone may walk in front
             f = int(self.targets.frame[r])
-            img, _, kps, _ = self.paster(f, rng)
+            img, _, kps, _ = self.paster(f, rng, max_people=1, near=r)
             kp = kps[self.paster.rows_of[f].index(r)].astype(np.float64)
         if self.augment:
             w, h = box[2] - box[0], box[3] - box[1]
@@ -455,6 +527,10 @@ class PoseCrops(Dataset):
             box = np.array([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2])
             flip = rng.random() < 0.5
         m = crop_affine(box, self.w, self.h, self.margin)
+        if self.augment and rng.random() < self.rotate_prob:
+            angle = rng.uniform(-self.rotate_deg, self.rotate_deg)
+            rot = cv2.getRotationMatrix2D(((self.w - 1) / 2, (self.h - 1) / 2), angle, 1.0)
+            m = rot @ np.vstack([m, [0, 0, 1]])
         if flip:
             m = np.array([[-1.0, 0.0, self.w - 1.0], [0.0, 1.0, 0.0]]) @ np.vstack([m, [0, 0, 1]])
         crop = cv2.warpAffine(img, m, (self.w, self.h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
@@ -467,9 +543,10 @@ class PoseCrops(Dataset):
         weight = np.where(vis >= 2, 1.0, np.where(vis >= 1, self.hidden_weight, 0.0))
         inside = (uv[:, 0] >= 0) & (uv[:, 0] <= self.w - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= self.h - 1)
         weight = weight * inside
-        # heatmap cell j is centred on crop pixel 2j + 0.5
-        hu = (uv - 0.5) / 2.0
-        ho, wo = self.h // 2, self.w // 2
+        # heatmap cell j is centred on crop pixel s·j + (s − 1) / 2
+        st = self.stride
+        hu = (uv - (st - 1) / 2) / st
+        ho, wo = self.h // st, self.w // st
         gy, gx = np.mgrid[0:ho, 0:wo].astype(np.float32)
         d2 = (gx[None] - hu[:, 0, None, None]) ** 2 + (gy[None] - hu[:, 1, None, None]) ** 2
         heat = np.exp(-d2 / (2 * self.sigma**2)).astype(np.float32) * (weight > 0)[:, None, None]

@@ -8,8 +8,8 @@ wrappers that turn frames into `Detections` and keypoints live in `radteach.came
 `TinyCenterNet` (Zhou et al., "Objects as Points", 2019, with TTFNet's box regression) predicts at
 stride 4 of its input a person centre heatmap (logits) and, per cell, the distances to the four
 edges of the box; `decode_centernet` turns them into boxes. `TinyPoseNet` (SimpleBaseline-style,
-Xiao et al. 2018, with a small U-Net decoder) maps a person crop to 17 COCO heatmaps at stride 2;
-`decode_heatmaps` takes a sub-pixel arg-max of each.
+Xiao et al. 2018, with a small U-Net decoder) maps a person crop to 17 COCO keypoint heatmaps at
+stride 4 (or 2), as spatial log-probabilities; `decode_heatmaps` takes a sub-pixel arg-max of each.
 """
 
 from __future__ import annotations
@@ -145,50 +145,68 @@ def decode_centernet(
 
 
 class TinyPoseNet(nn.Module):
-    """Top-down pose network: a person crop → 17 COCO keypoint heatmaps at stride 2.
+    """Top-down pose network: a person crop → 17 COCO keypoint heatmaps at stride 2 or 4.
 
     input_height / input_width: the crop size in pixels (multiples of 16); the wrapper pads each box
-    to this aspect ratio. width: channels of the first stage.
-    forward(x ``[B, 3, input_height, input_width]`` BGR 0..1) → heatmaps ``[B, 17, H/2, W/2]``
-    (trained towards Gaussians of peak 1 at each keypoint).
+    to this aspect ratio. width: channels of the first stage (then 2×, 4×, 6×). decoder_width: of
+    the upsampling path. output_stride: 2 or 4 (SimpleBaseline's; cheaper, with the sub-pixel
+    decoding as precise for these crops).
+    forward(x ``[B, 3, input_height, input_width]`` BGR 0..1) → ``[B, 17, H/s, W/s]`` logits of one
+    spatial softmax per keypoint (trained towards a normalised Gaussian at the keypoint: a
+    classification over cells, which converges far faster than regressing heatmaps with MSE).
+    Cell j is centred on crop pixel ``s · j + (s − 1) / 2``.
     """
 
-    stride = 2
-
-    def __init__(self, width: int = 16, input_height: int = 64, input_width: int = 64, decoder_width: int = 48):
+    def __init__(
+        self,
+        width: int = 24,
+        input_height: int = 96,
+        input_width: int = 64,
+        decoder_width: int = 48,
+        output_stride: int = 4,
+    ):
         super().__init__()
         if input_height % 16 or input_width % 16:
             raise ValueError(f"TinyPoseNet: input {input_height}×{input_width}, expected multiples of 16")
+        if output_stride not in (2, 4):
+            raise ValueError(f"TinyPoseNet: output_stride {output_stride}, expected 2 or 4")
         self.input_height = int(input_height)
         self.input_width = int(input_width)
+        self.stride = int(output_stride)
         w = int(width)
         widths = (w, 2 * w, 4 * w, 6 * w)
         self.encoder = _Encoder(widths)
         self.up8 = _UpMerge(widths[3], widths[2], decoder_width)
         self.up4 = _UpMerge(decoder_width, widths[1], decoder_width)
-        self.up2 = _UpMerge(decoder_width, widths[0], decoder_width)
+        self.up2 = _UpMerge(decoder_width, widths[0], decoder_width) if self.stride == 2 else None
         self.head = nn.Conv2d(decoder_width, NUM_KEYPOINTS, 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         f2, f4, f8, f16 = self.encoder((x - _MEAN) / _STD)
-        return self.head(self.up2(self.up4(self.up8(f16, f8), f4), f2))
+        y = self.up4(self.up8(f16, f8), f4)
+        if self.up2 is not None:
+            y = self.up2(y, f2)
+        return self.head(y)
 
     def forward_flip(self, x: torch.Tensor) -> torch.Tensor:
-        """Heatmaps averaged with those of the mirrored crop (flip test; left and right swapped back)."""
+        """Logits averaged with those of the mirrored crop (flip test; left and right swapped back)."""
         flipped = self(torch.flip(x, dims=[3]))
         flipped = torch.flip(flipped, dims=[3])[:, list(COCO17_FLIP)]
         return 0.5 * (self(x) + flipped)
 
 
-def decode_heatmaps(heatmaps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Sub-pixel peak of each heatmap: ``(uv [..., K, 2] in heatmap cells (x, y), peak value [..., K])``.
+def decode_heatmaps(logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Sub-pixel peak of each keypoint's spatial log-probabilities (`TinyPoseNet`'s output).
 
-    The arg-max cell is refined per axis by the vertex of the parabola through it and its two
-    neighbours (shift clipped to ±0.5 cell); cells are addressed by their centres (cell i is at i).
+    Returns ``(uv [..., K, 2] in heatmap cells (x, y), score [..., K])``. The arg-max cell is refined
+    per axis by the vertex of the parabola through it and its two neighbours (shift clipped to
+    ±0.5 cell), which is exact for a Gaussian (a parabola in the log domain); cells are addressed by
+    their centres (cell i is at i). score: the softmax mass in the 3×3 cells around the peak (0..1),
+    high when the network is sure of the place.
     """
-    *lead, h, w = heatmaps.shape
-    flat = heatmaps.reshape(-1, h, w)
-    score, index = flat.view(len(flat), -1).max(dim=1)
+    *lead, h, w = logits.shape
+    flat = logits.reshape(-1, h, w).float()
+    _, index = flat.view(len(flat), -1).max(dim=1)
     y = torch.div(index, w, rounding_mode="floor")
     x = index % w
     n = torch.arange(len(flat))
@@ -204,4 +222,7 @@ def decode_heatmaps(heatmaps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]
     dx = shift(c, flat[n, y, xl], flat[n, y, xr]) * ((x > 0) & (x < w - 1))
     dy = shift(c, flat[n, yu, x], flat[n, yd, x]) * ((y > 0) & (y < h - 1))
     uv = torch.stack([x.float() + dx, y.float() + dy], dim=1)
+    prob = torch.softmax(flat.view(len(flat), -1), dim=1).view(-1, 1, h, w)
+    mass = F.avg_pool2d(prob, 3, stride=1, padding=1, count_include_pad=True) * 9
+    score = mass[n, 0, y, x].clamp(0, 1)
     return uv.reshape(*lead, 2), score.reshape(*lead)

@@ -69,7 +69,8 @@ class CenterNetSystem(L.LightningModule):
         return self.model(image)
 
     def losses(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        out = self.model(batch["image"])
+        out = self.model(batch["image"].contiguous(memory_format=torch.channels_last))
+        out = {k: v.float() for k, v in out.items()}  # losses in float32 under bf16 autocast
         heat = focal_heatmap_loss(out["heatmap"], batch["heatmap"], batch["weight"])
         w = batch["box_weight"][:, 0]
         pred = cell_boxes(out["ltrb"], self.model.stride).permute(0, 2, 3, 1)

@@ -1,13 +1,14 @@
 """`train +exp=teacher_synth`: train radteach's default camera teacher on simulator renders.
 
 Simulates (or reuses from the cache) training and validation sessions in the normal-light
-environments, then trains the three synthetic networks one after the other: the person detector
-(`TinyCenterNet`), the pose network (`TinyPoseNet`) and the activity network. The renders' ground
-truth is the training target here, as COCO's annotations are for a pretrained detector; evaluation
-sessions (`evaluate-teacher`, seeds from 9000) and the experiments' sessions (seeds from 0) are never
-among them. Writes ``weights/teacher_detector.pt``, ``weights/teacher_pose.pt`` and
-``weights/teacher_activity.pt`` into the run folder (copy them into ``radteach/weights/`` to make
-them the shipped default) and ``metrics.json`` with each network's validation figures.
+environments of ``teacher_synth.envs``, then trains the three synthetic networks one after the
+other: the person detector (`TinyCenterNet`), the pose network (`TinyPoseNet`) and the activity
+network. The renders' ground truth is the training target here, as COCO's annotations are for a
+pretrained detector; evaluation sessions (`evaluate-teacher`, seeds from 9000) and the experiments'
+sessions (seeds from 0) are never among them. Writes ``weights/teacher_detector.pt``,
+``weights/teacher_pose.pt`` and ``weights/teacher_activity.pt`` into the run folder (copy them into
+``radteach/weights/`` to make them the shipped default) and ``metrics.json`` with each network's
+validation figures.
 """
 
 from __future__ import annotations
@@ -66,7 +67,12 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
     )
     pose = to_settings(PoseTrainSettings, ts.pose, "teacher_synth.pose")
     metrics.update(
-        {f"pose/{k}": v for k, v in train_pose(frames, targets, weights / "teacher_pose.pt", pose, val=val).items()}
+        {
+            f"pose/{k}": v
+            for k, v in train_pose(
+                frames, targets, weights / "teacher_pose.pt", pose, val=val, frame_session=frame_session
+            ).items()
+        }
     )
     del frames
 
@@ -77,7 +83,7 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
     # motion and camera geometry without rendering (`kinematic_truth`) gives them in a fraction of the time.
     sim = to_settings(SimSettings, cfg.sim, "sim")
     extra = []
-    for i, env_name in enumerate(ts.envs):
+    for i, env_name in enumerate(ts.kinematic_envs):
         env = to_settings(EnvSettings, OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml"), "env")
         first = int(ts.first_seed) + int(ts.kinematic_seed_offset) * (i + 1)
         extra += simulated_sequences(sim, [env], range(first, first + int(ts.kinematic_sessions_per_env)))

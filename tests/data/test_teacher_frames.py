@@ -67,27 +67,35 @@ def test_detection_augmentation_keeps_a_peak_at_the_moved_centre():
         assert torch.isfinite(item["image"]).all() and item["image"].min() >= 0 and item["image"].max() <= 1
 
 
-def test_pose_heatmaps_decode_back_to_the_keypoints():
+@pytest.mark.parametrize("lying, stride", [(False, 2), (True, 2), (False, 4), (True, 4)])
+def test_pose_heatmaps_decode_back_to_the_keypoints(lying, stride):
     frames, t = scene()
-    data = PoseCrops(frames, t, 64, 48, margin=1.2, sigma=1.0)
+    if lying:  # the same person turned on its side: the crop turns it back upright
+        b = t.box[0].copy()
+        t.box[0] = [60, 100, 220, 140]
+        kp = t.keypoints[0].copy()
+        t.keypoints[0, :, 0] = 60 + (kp[:, 1] - b[1])
+        t.keypoints[0, :, 1] = 140 - (kp[:, 0] - b[0])
+    data = PoseCrops(frames, t, 64, 48, margin=1.2, sigma=1.0, output_stride=stride)
     assert len(data) == 1  # the ignored person is skipped
     item = data[0]
-    assert item["heatmap"].shape == (17, 32, 24)
+    assert item["heatmap"].shape == (17, 64 // stride, 48 // stride)
     np.testing.assert_allclose(item["weight"][[0, 3, 4]].numpy(), [1.0, 0.0, 0.5])
-    uv, _ = decode_heatmaps(item["heatmap"][None])
-    crop_uv = uv[0].double().numpy() * 2 + 0.5  # cell j is centred on crop pixel 2j + 0.5
+    uv, _ = decode_heatmaps(torch.log(item["heatmap"][None].clamp_min(1e-6)))
+    crop_uv = uv[0].double().numpy() * stride + (stride - 1) / 2  # cell j's centre on the crop
     m = crop_affine(t.box[0], 48, 64, 1.2)
-    frame_uv = (crop_uv - m[:, 2]) / m[0, 0]
+    assert (m[0, 0] == 0) == lying  # turned a quarter for the lying person
+    frame_uv = (crop_uv - m[:, 2]) @ np.linalg.inv(m[:, :2]).T
     ok = item["weight"].numpy() > 0
     np.testing.assert_allclose(frame_uv[ok], t.keypoints[0, ok, :2], atol=0.5)
 
 
 def test_pose_flip_swaps_left_and_right():
     frames, t = scene()
-    data = PoseCrops(frames, t, 64, 64, augment=True, box_jitter=0.0, seed=0)
+    data = PoseCrops(frames, t, 64, 64, augment=True, box_jitter=0.0, seed=0, output_stride=2)
     for epoch in range(8):  # some epochs flip, some do not
         item = data[epoch * len(data)]
-        uv, _ = decode_heatmaps(item["heatmap"][None])
+        uv, _ = decode_heatmaps(torch.log(item["heatmap"][None].clamp_min(1e-6)))
         x = uv[0, :, 0].numpy() * 2 + 0.5
         # keypoint x grows with the index in the scene; mirrored, the swapped order runs the other way
         order = np.array(COCO17_FLIP)
@@ -98,11 +106,20 @@ def test_pose_flip_swaps_left_and_right():
 
 
 def test_crop_affine_keeps_the_aspect_and_fits_the_box():
-    m = crop_affine(np.array([10, 20, 110, 60]), 48, 64, margin=1.0)  # a lying person, 100 × 40
+    lying = np.array([10, 20, 110, 60])  # 100 × 40
+    m = crop_affine(lying, 48, 64, margin=1.0, upright=False)
     assert m[0, 0] == m[1, 1] == pytest.approx(48 / 100)
     corners = np.array([[10, 20], [110, 60]]) @ m[:, :2].T + m[:, 2]
     assert corners[:, 0].min() == pytest.approx(-0.5) and corners[:, 0].max() == pytest.approx(47.5)
     assert 0 < corners[:, 1].min() < corners[:, 1].max() < 63
+    # upright (default): the lying box is turned, its 100 px length along the crop's 64 px height
+    m = crop_affine(lying, 48, 64, margin=1.0)
+    np.testing.assert_allclose(m[:, :2], [[0, -0.64], [0.64, 0]])
+    corners = np.array([[10, 20], [110, 60]]) @ m[:, :2].T + m[:, 2]
+    np.testing.assert_allclose(sorted(corners[:, 1]), [-0.5, 63.5])
+    assert 0 < corners[:, 0].min() < corners[:, 0].max() < 47
+    # a standing box is never turned
+    assert crop_affine(np.array([0, 0, 40, 100]), 48, 64)[0, 1] == 0
 
 
 def test_stack_sessions_shifts_frame_indices_and_checks_sizes():

@@ -22,7 +22,7 @@ from radteach.models.weights import load_weights, save_weights
 
 @pytest.mark.parametrize(
     "make, shape",
-    [(lambda: TinyCenterNet(width=8, head_width=16), (2, 3, 64, 80)), (lambda: TinyPoseNet(width=8), (3, 3, 64, 64))],
+    [(lambda: TinyCenterNet(width=8, head_width=16), (2, 3, 64, 80)), (lambda: TinyPoseNet(width=8), (3, 3, 96, 64))],
     ids=["centernet", "posenet"],
 )
 def test_forward_backward_and_finite_gradients(make, shape):
@@ -43,12 +43,15 @@ def test_output_shapes_and_input_size():
     assert out["heatmap"].shape == (1, 1, 32, 40) and out["ltrb"].shape == (1, 4, 32, 40)
     assert (out["ltrb"] > 0).all()
     assert detector_input_size(240, 320, 0.5) == (128, 160)  # 120 rows padded to 128
-    pose = TinyPoseNet(width=8, input_height=64, input_width=48).eval()
-    with torch.no_grad():
-        assert pose(torch.rand(2, 3, 64, 48)).shape == (2, 17, 32, 24)
-        assert pose.forward_flip(torch.rand(2, 3, 64, 48)).shape == (2, 17, 32, 24)
+    for stride in (2, 4):
+        pose = TinyPoseNet(width=8, input_height=64, input_width=48, output_stride=stride).eval()
+        with torch.no_grad():
+            assert pose(torch.rand(2, 3, 64, 48)).shape == (2, 17, 64 // stride, 48 // stride)
+            assert pose.forward_flip(torch.rand(2, 3, 64, 48)).shape == (2, 17, 64 // stride, 48 // stride)
     with pytest.raises(ValueError, match="multiples of 16"):
         TinyPoseNet(input_height=60)
+    with pytest.raises(ValueError, match="output_stride"):
+        TinyPoseNet(output_stride=8)
 
 
 def test_decode_centernet_by_hand():
@@ -72,15 +75,21 @@ def test_decode_centernet_by_hand():
 def test_decode_heatmaps_finds_sub_pixel_peaks():
     gy, gx = torch.meshgrid(torch.arange(32.0), torch.arange(24.0), indexing="ij")
     truth = torch.tensor([[10.3, 7.6], [0.0, 31.0], [20.8, 15.2]])  # (x, y) in cells, one on the border
-    heat = torch.stack([torch.exp(-((gx - x) ** 2 + (gy - y) ** 2) / 2.0) for x, y in truth])[None]
-    uv, score = decode_heatmaps(heat)
+    # log-probabilities of Gaussians (sigma 1 cell): a parabola, whose vertex the decoder finds exactly
+    logits = torch.stack([-((gx - x) ** 2 + (gy - y) ** 2) / 2.0 for x, y in truth])[None]
+    uv, score = decode_heatmaps(logits)
     assert uv.shape == (1, 3, 2) and score.shape == (1, 3)
-    np.testing.assert_allclose(uv[0].numpy(), truth.numpy(), atol=0.1)
-    assert (score > 0.8).all()
+    np.testing.assert_allclose(uv[0, [0, 2]].numpy(), truth[[0, 2]].numpy(), atol=1e-4)
+    np.testing.assert_allclose(uv[0, 1].numpy(), truth[1].numpy(), atol=0.5)  # on the border: no refinement
+    # score: softmax mass of the 3×3 cells at the peak; a Gaussian of sigma 1 holds about 0.6 there
+    assert 0.4 < score[0, 0] < 0.8
+    flat = torch.zeros(1, 1, 8, 8)  # no idea where: 9 of 64 equal cells
+    flat[0, 0, 4, 4] = 1e-4
+    assert decode_heatmaps(flat)[1].item() == pytest.approx(9 / 64, rel=1e-3)
 
 
 def test_flip_test_swaps_left_and_right():
-    model = TinyPoseNet(width=8).eval()
+    model = TinyPoseNet(width=8, output_stride=2).eval()
     x = torch.rand(1, 3, 64, 64)
     with torch.no_grad():
         a = model.forward_flip(x)

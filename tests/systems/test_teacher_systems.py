@@ -12,7 +12,7 @@ import torch
 from radteach.data.teacher_frames import DetectionFrames, FrameTargets, PoseCrops
 from radteach.models.teacher_nets import TinyCenterNet, TinyPoseNet
 from radteach.systems.detection import CenterNetSystem, focal_heatmap_loss, giou_loss
-from radteach.systems.pose import HeatmapPoseSystem, weighted_heatmap_mse
+from radteach.systems.pose import HeatmapPoseSystem, heatmap_kl_loss, weighted_heatmap_mse
 
 
 def test_focal_loss_by_hand():
@@ -45,6 +45,15 @@ def test_weighted_mse_by_hand():
     target[0, 1] = 3.0
     # per-joint MSE 1 and 9; weights 1 and 0.5: (1 + 4.5) / 1.5
     assert weighted_heatmap_mse(pred, target, torch.tensor([[1.0, 0.5]])).item() == pytest.approx(5.5 / 1.5)
+
+
+def test_kl_loss_by_hand():
+    # one keypoint over two cells: target (1, 1) -> (0.5, 0.5); logits (0, ln 3) -> p = (0.25, 0.75)
+    logits = torch.tensor([0.0, math.log(3.0)]).view(1, 1, 1, 2)
+    target = torch.ones(1, 1, 1, 2)
+    expected = 0.5 * math.log(0.5 / 0.25) + 0.5 * math.log(0.5 / 0.75)
+    assert heatmap_kl_loss(logits, target, torch.ones(1, 1)).item() == pytest.approx(expected)
+    assert heatmap_kl_loss(torch.zeros(1, 1, 1, 2), target, torch.ones(1, 1)).item() == pytest.approx(0.0, abs=1e-7)
 
 
 def scene():

@@ -63,6 +63,7 @@ def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
             "+teacher_synth.activity.epochs=1",
             "+teacher_synth.activity.epoch_windows=64",
             "+teacher_synth.activity.workers=0",
+            "teacher_synth.kinematic_envs=[indoor_normal]",
             "teacher_synth.kinematic_sessions_per_env=1",
         ],
     )
