@@ -4,14 +4,26 @@ from __future__ import annotations
 
 import json
 
+import pytest
+import torch
+
 from radteach.bench import PARTS
 from radteach.bench.detect import main
+
+
+@pytest.fixture(autouse=True)
+def restore_threads():
+    """The run sets torch's thread count (``threads: 1``, ``--threads 1``); later tests get theirs back."""
+    threads = torch.get_num_threads()
+    yield
+    torch.set_num_threads(threads)
 
 
 def test_bench_detect_writes_frames_per_second_of_both_detectors(tmp_path):
     assert "detect" in PARTS
     out = tmp_path / "bench.json"
-    assert main(["--frames", "1", "--warmup", "0", "--width", "96", "--height", "64", "--json", str(out)]) == 0
+    args = ["--threads", "1", "--frames", "1", "--warmup", "0", "--width", "96", "--height", "64", "--json", str(out)]
+    assert main(args) == 0
     figures = json.loads(out.read_text())
     assert figures["yolox/frames_per_s"] > 0 and figures["rv_yolox/frames_per_s"] > 0
     assert figures["rv_yolox/params"] > figures["yolox/params"] and figures["rv_yolox/radar_image_s"] > 0

@@ -18,6 +18,15 @@ from radteach.systems.yolox_loss import YoloxLossSettings, box_iou_loss, simota_
 CONF = Path(__file__).parents[2] / "conf" / "student"
 
 
+@pytest.fixture(autouse=True)
+def one_thread():
+    """These models are tiny: one thread is as fast, and far faster when the cores are shared."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
 def test_the_detector_configs_are_found_and_kept_apart_from_the_classifiers():
     assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox"}
     assert not {p.stem for p in classifier_configs()} & {"yolox", "rv_yolox"}
