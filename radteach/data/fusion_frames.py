@@ -6,6 +6,8 @@ and counted), that frame's points projected through the session's calibration, a
 frame from a `DetectionTargets` (built from any object with CameraTruth's ``frame``, ``box`` and
 ``ignore``, so this module never knows where the boxes came from). The radar points are kept as
 projected pixels and drawn when an item is read, so a flipped frame gets a flipped radar image.
+`load_fusion_folder` does the same for a folder of images with boxes and one radar point file per
+image (`radteach.io.fusion_folder`: real camera–radar detection data).
 
 Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept; radar points
 drawn, behind the camera, outside the image; boxes clipped to the image and boxes dropped because
@@ -22,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import lightning as L
 import numpy as np
 import torch
@@ -29,6 +32,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from radteach.data.radar_image import ProjectedPoints, RadarImager, RadarImageSettings, align_frames
 from radteach.errors import ConfigError, DataFormatError
+from radteach.io.fusion_folder import FusionFolder, read_radar_points
 from radteach.io.session import Session
 from radteach.radar.frame_points import FramePoints
 
@@ -89,6 +93,62 @@ def _clip_boxes(box: np.ndarray, width: int, height: int) -> tuple[np.ndarray, n
     return b, ((b[:, 2] - b[:, 0]) >= 1) & ((b[:, 3] - b[:, 1]) >= 1)
 
 
+STAT_KEYS = (
+    "camera_frames",
+    "frames_without_radar",
+    "frames",
+    "points_drawn",
+    "points_behind",
+    "points_outside",
+    "boxes_clipped",
+    "boxes_dropped",
+)
+
+
+class _Collector:
+    """Accumulates kept frames and the counts of the module docstring."""
+
+    def __init__(self, imager: RadarImager):
+        self.imager = imager
+        self.stats = dict.fromkeys(STAT_KEYS, 0)
+        self.frames: list[np.ndarray] = []
+        self.numbers: list[int] = []
+        self.radar: list[ProjectedPoints] = []
+        self.boxes: list[np.ndarray] = []
+        self.labels: list[np.ndarray] = []
+        self.ignore: list[np.ndarray] = []
+
+    def add(self, number: int, image: np.ndarray, points: Any, box: np.ndarray, label: np.ndarray, ignore: Any):
+        proj = self.imager.project(points)
+        clipped, ok = _clip_boxes(box, self.imager.width, self.imager.height)
+        self.stats["boxes_clipped"] += int(np.count_nonzero(np.any(clipped != box, axis=1) & ok))
+        self.stats["boxes_dropped"] += int(np.count_nonzero(~ok))
+        self.stats["points_drawn"] += len(proj)
+        self.stats["points_behind"] += proj.behind
+        self.stats["points_outside"] += proj.outside
+        self.frames.append(image)
+        self.numbers.append(number)
+        self.radar.append(proj)
+        self.boxes.append(clipped[ok])
+        self.labels.append(np.asarray(label, np.int64)[ok])
+        self.ignore.append(np.asarray(ignore, bool)[ok])
+
+    def session(self, name: str, group: str) -> FusionSession:
+        self.stats["frames"] = len(self.frames)
+        return FusionSession(
+            name=name,
+            group=group,
+            frames=np.stack(self.frames),
+            camera_frame=np.asarray(self.numbers, dtype=np.int64),
+            radar=self.radar,
+            boxes=self.boxes,
+            labels=self.labels,
+            ignore=self.ignore,
+            imager=self.imager,
+            stats=self.stats,
+        )
+
+
 def load_fusion_session(
     session: Session,
     points: FramePoints,
@@ -123,44 +183,44 @@ def load_fusion_session(
             f"{rad[-1] if len(rad) else float('nan'):.2f} s), expected recordings that overlap in time"
         )
     keep = set(wanted[radar_of[wanted] >= 0].tolist())
-    stats = dict.fromkeys(
-        ("camera_frames", "frames_without_radar", "frames", "points_drawn", "points_behind", "points_outside",
-         "boxes_clipped", "boxes_dropped"),
-        0,
-    )  # fmt: skip
-    stats["camera_frames"] = len(wanted)
-    stats["frames_without_radar"] = len(wanted) - len(keep)
-    frames, numbers, radar, boxes, labels, ignore = [], [], [], [], [], []
+    out = _Collector(imager)
+    out.stats["camera_frames"] = len(wanted)
+    out.stats["frames_without_radar"] = len(wanted) - len(keep)
     for i, _, img in session.iter_camera_frames(0, int(wanted[-1]) + 1):
-        if i not in keep:
+        if i in keep:
+            rows = np.flatnonzero(targets.frame == i)
+            out.add(
+                i, img, points.frame(int(radar_of[i])), targets.box[rows], targets.label[rows], targets.ignore[rows]
+            )
+    return out.session(session.name, group)
+
+
+def load_fusion_folder(
+    folder: FusionFolder, settings: RadarImageSettings | None = None, group: str | None = None
+) -> FusionSession:
+    """Read a fusion folder (`radteach.io.fusion_folder`: images, boxes, one radar file per image) as one
+    `FusionSession` (``name``: the folder's name; ``group``: default the same). Images without a radar
+    file are dropped and counted; an image of another size than the calibration's is an error."""
+    where = folder.root / "calibration.json"
+    imager = RadarImager.from_dict(folder.calibration, settings or RadarImageSettings(), where=str(where))
+    out = _Collector(imager)
+    out.stats["camera_frames"] = len(folder.frames)
+    for i, frame in enumerate(folder.frames):
+        if frame.radar is None:
+            out.stats["frames_without_radar"] += 1
             continue
-        proj = imager.project(points.frame(int(radar_of[i])))
-        rows = np.flatnonzero(targets.frame == i)
-        box, ok = _clip_boxes(targets.box[rows], width, height)
-        stats["boxes_clipped"] += int(np.count_nonzero(np.any(box != targets.box[rows], axis=1) & ok))
-        stats["boxes_dropped"] += int(np.count_nonzero(~ok))
-        stats["points_drawn"] += len(proj)
-        stats["points_behind"] += proj.behind
-        stats["points_outside"] += proj.outside
-        frames.append(img)
-        numbers.append(i)
-        radar.append(proj)
-        boxes.append(box[ok])
-        labels.append(targets.label[rows][ok])
-        ignore.append(targets.ignore[rows][ok])
-    stats["frames"] = len(frames)
-    return FusionSession(
-        name=session.name,
-        group=group,
-        frames=np.stack(frames),
-        camera_frame=np.asarray(numbers, dtype=np.int64),
-        radar=radar,
-        boxes=boxes,
-        labels=labels,
-        ignore=ignore,
-        imager=imager,
-        stats=stats,
-    )
+        img = cv2.imread(str(frame.image), cv2.IMREAD_COLOR)
+        if img is None:
+            raise DataFormatError(f"{frame.image}: OpenCV cannot read it, expected a PNG or JPEG image")
+        if img.shape[:2] != (imager.height, imager.width):
+            raise DataFormatError(
+                f"{frame.image}: image is {img.shape[1]}x{img.shape[0]}, expected {imager.width}x{imager.height} "
+                f"({where.name} camera.width x height)"
+            )
+        out.add(i, img, read_radar_points(frame.radar), frame.boxes, frame.labels, frame.ignore)
+    if not out.frames:
+        raise DataFormatError(f"{folder.root}: no image has a radar file in radar/, expected <stem>.csv or .npz")
+    return out.session(folder.root.name, folder.root.name if group is None else group)
 
 
 class FusionFrames(Dataset):
