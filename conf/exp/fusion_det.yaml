@@ -23,6 +23,8 @@ fusion_det:
     train: 3
     val: 1
     test: 1
+  folders: null              # real data instead of simulation: {train: [DIR, ...], val: [...], test: [...]},
+                             # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
   frame_stride: 2            # every 2nd camera frame (7.5 Hz): neighbouring frames are nearly the same image
   batch_size: 8
   num_workers: 0

@@ -11,6 +11,10 @@
 4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
    the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions.
 
+With ``fusion_det.folders`` (``{train: [DIR, ...], val: [...], test: [...]}``) steps 1–3 read real
+camera–radar detection data instead (`radteach.io.fusion_folder`: images, YOLO or COCO boxes, one radar
+point file per image); results are grouped by folder name and the class set is the folders'.
+
 metrics.json: ``<student>/test/AP``, ``AP50``, ``AP75``, ``APs``, ``APm``, ``APl``, ``AR1``, ``AR10``,
 ``AR100`` over all test sessions and ``<student>/test/<env>/...`` per environment; with two students
 ``delta/test/[<env>/]<metric>`` = second − first (rv_yolox − yolox); ``<student>/train/seconds`` and
@@ -40,6 +44,32 @@ def session_seeds(first_seed: int, counts: dict[str, int]) -> dict[str, list[int
         out[split] = list(range(seed, seed + n))
         seed += n
     return out
+
+
+def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
+    """The `FusionSession` of every fusion folder of ``fusion_det.folders`` per split, and the class names."""
+    from radteach.data.fusion_frames import load_fusion_folder
+    from radteach.data.radar_image import RadarImageSettings
+    from radteach.errors import ConfigError
+    from radteach.io.fusion_folder import read_fusion_folder
+
+    folders = OmegaConf.to_container(cfg.fusion_det.folders, resolve=True)
+    unknown = set(folders) - set(SPLITS)
+    if unknown or not folders.get("train") or not folders.get("test"):
+        raise ConfigError(
+            f"fusion_det.folders has {sorted(folders)}, expected train and test lists of folders (and optional val)"
+        )
+    settings = to_settings(RadarImageSettings, cfg.fusion_det.radar_image, "fusion_det.radar_image")
+    out: dict[str, list] = {s: [] for s in SPLITS}
+    classes: tuple[str, ...] | None = None
+    for split in SPLITS:
+        for path in folders.get(split) or []:
+            folder = read_fusion_folder(Path(str(path)).expanduser())
+            if classes is not None and folder.classes != classes:
+                raise ConfigError(f"{path}: classes {list(folder.classes)}, expected {list(classes)} like the others")
+            classes = folder.classes
+            out[split].append(load_fusion_folder(folder, settings))
+    return out, classes or ()
 
 
 def _load_sessions(cfg: DictConfig) -> dict[str, list]:
@@ -89,16 +119,18 @@ def _load_sessions(cfg: DictConfig) -> dict[str, list]:
     return out
 
 
-def _student(cfg: DictConfig, name: str):
+def _student(cfg: DictConfig, name: str, num_classes: int):
     from hydra.utils import instantiate
 
     node = OmegaConf.load(config_dir() / "student" / f"{name}.yaml")
     fd = cfg.fusion_det
     overrides = {k: fd[k] for k in ("size", "depth", "width") if fd.get(k) is not None}
-    return instantiate(OmegaConf.merge(node, overrides))
+    return instantiate(OmegaConf.merge(node, overrides), num_classes=num_classes)
 
 
-def fit_and_test_detector(cfg: DictConfig, name: str, datamodule, out: Path) -> tuple[dict[str, float], Any]:
+def fit_and_test_detector(
+    cfg: DictConfig, name: str, datamodule, out: Path, num_classes: int = 1
+) -> tuple[dict[str, float], Any]:
     """Train student ``name`` (conf/student/<name>.yaml at ``fusion_det``'s size) and test it once."""
     import lightning as L
     from hydra.utils import instantiate
@@ -106,7 +138,7 @@ def fit_and_test_detector(cfg: DictConfig, name: str, datamodule, out: Path) -> 
     from radteach.systems.fusion_detection import FusionDetectionSystem
 
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
-    model = _student(cfg, name)
+    model = _student(cfg, name, num_classes)
     trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
     if not datamodule.has_val:
         trainer_cfg["limit_val_batches"] = 0
@@ -161,8 +193,12 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
     from radteach.data.fusion_frames import FusionDataModule
 
     out = run_folder(cfg)
-    sessions = _load_sessions(cfg)
     fd = cfg.fusion_det
+    if fd.get("folders"):
+        sessions, classes = _load_folders(cfg)
+        envs = sorted({s.group for split in SPLITS for s in sessions[split]})
+    else:
+        sessions, classes, envs = _load_sessions(cfg), ("person",), [str(e) for e in fd.envs]
     datamodule = FusionDataModule(
         sessions["train"],
         sessions["val"],
@@ -179,7 +215,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
                 metrics[f"data/{split}/{k}"] = metrics.get(f"data/{split}/{k}", 0.0) + float(v)
     students = list(fd.students)
     for name in students:
-        result, _ = fit_and_test_detector(cfg, name, datamodule, out)
+        result, _ = fit_and_test_detector(cfg, name, datamodule, out, num_classes=max(1, len(classes)))
         metrics.update(result)
     if len(students) == 2:
         a, b = students
@@ -187,7 +223,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
             other = f"{b}/{key[len(a) + 1 :]}"
             if other in metrics and metrics[key] >= 0 and metrics[other] >= 0:  # COCO's −1: not defined
                 metrics[f"delta/{key[len(a) + 1 :]}"] = metrics[other] - metrics[key]
-    print_table(metrics, students, [str(e) for e in fd.envs])
+    print_table(metrics, students, envs)
     return metrics
 
 

@@ -82,3 +82,27 @@ def test_a_detector_student_in_a_classification_experiment_is_a_config_error(tmp
     cfg = compose("train", ["student=yolox", f"out={tmp_path}"])
     with pytest.raises(ConfigError, match="a detector; expected a classifier"):
         fit_and_test(cfg, datamodule=None, out=tmp_path)
+
+
+def test_fusion_det_trains_on_fusion_folders_of_real_data(tmp_path):
+    from fusion_folder_example import make_folder
+
+    train_dir = make_folder(tmp_path / "site_a", labels="yolo")
+    test_dir = make_folder(tmp_path / "site_b", labels="yolo")
+    cfg = compose(
+        "train",
+        [
+            "+exp=fusion_det",
+            "+debug=fast",
+            f"fusion_det.folders={{train: [{train_dir}], test: [{test_dir}]}}",
+            "fusion_det.batch_size=2",
+            f"out={tmp_path / 'run'}",
+            "logger=csv",
+        ],
+    )
+    metrics = train(cfg)
+    assert metrics["sessions/train"] == metrics["sessions/test"] == 1
+    assert metrics["data/train/frames_without_radar"] == 1 and metrics["data/test/boxes_clipped"] == 1
+    for student in ("yolox", "rv_yolox"):
+        value = metrics[f"{student}/test/site_b/AP50"]
+        assert value == -1 or 0.0 <= value <= 1.0
