@@ -14,8 +14,10 @@ drawn, behind the camera, outside the image; boxes clipped to the image and boxe
 nothing of them is inside it. Never a silent loss.
 
 Items (`FusionFrames`): ``image`` float32 [3, H, W] RGB in [0, 1], ``radar_image`` float32 [3, H, W],
-``boxes`` float32 [n, 4] (x0, y0, x1, y1 px), ``labels`` int64 [n], ``ignore`` bool [n], ``meta``
-(session, camera frame, group). Batches (`collate_detection`) are what `FusionDetectionSystem` reads.
+``radar_points`` float32 [p, 5] (x, y, z, velocity, snr_db of the drawn points, far first) and
+``radar_pixels`` int64 [p, 2] (their col, row) for a learned point encoder, ``boxes`` float32 [n, 4]
+(x0, y0, x1, y1 px), ``labels`` int64 [n], ``ignore`` bool [n], ``meta`` (session, camera frame, group).
+Batches (`collate_detection`) are what `FusionDetectionSystem` reads.
 """
 
 from __future__ import annotations
@@ -245,15 +247,22 @@ class FusionFrames(Dataset):
         k, i = self.index[n]
         s = self.sessions[k]
         image = s.frames[i][..., ::-1].transpose(2, 0, 1).astype(np.float32) / 255.0  # BGR → RGB, [3, H, W]
-        radar = s.imager.draw(s.radar[i])
+        proj = s.radar[i]
+        radar = s.imager.draw(proj)
         boxes = s.boxes[i].copy()
+        points = proj.features.copy()
+        pixels = np.column_stack([proj.col, proj.row]).astype(np.int64)
         if self.augment and self.rng.random() < 0.5:
             width = image.shape[2]
             image, radar = image[:, :, ::-1], radar[:, :, ::-1]
             boxes[:, [0, 2]] = width - boxes[:, [2, 0]]
+            pixels[:, 0] = width - 1 - pixels[:, 0]
+            points[:, 0] = -points[:, 0]  # the mirrored scene: radar x (right) changes sign
         return {
             "image": torch.from_numpy(np.ascontiguousarray(image)),
             "radar_image": torch.from_numpy(np.ascontiguousarray(radar)),
+            "radar_points": torch.from_numpy(points),
+            "radar_pixels": torch.from_numpy(pixels),
             "boxes": torch.from_numpy(boxes),
             "labels": torch.from_numpy(s.labels[i].copy()),
             "ignore": torch.from_numpy(s.ignore[i].copy()),
@@ -262,10 +271,21 @@ class FusionFrames(Dataset):
 
 
 def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Stacked ``image`` and ``radar_image``; ``targets`` and ``meta`` as lists, one entry per image."""
+    """Stacked ``image`` and ``radar_image``; the drawn radar points padded: ``radar_points`` [B, P, 5],
+    ``radar_pixels`` [B, P, 2] (col, row), ``radar_mask`` [B, P]; ``targets`` and ``meta`` as lists."""
+    P = max(len(it["radar_points"]) for it in items)
+    points = torch.zeros(len(items), P, items[0]["radar_points"].shape[1])
+    pixels = torch.zeros(len(items), P, 2, dtype=torch.long)
+    mask = torch.zeros(len(items), P, dtype=torch.bool)
+    for b, it in enumerate(items):
+        n = len(it["radar_points"])
+        points[b, :n], pixels[b, :n], mask[b, :n] = it["radar_points"], it["radar_pixels"], True
     return {
         "image": torch.stack([it["image"] for it in items]),
         "radar_image": torch.stack([it["radar_image"] for it in items]),
+        "radar_points": points,
+        "radar_pixels": pixels,
+        "radar_mask": mask,
         "targets": [{"boxes": it["boxes"], "labels": it["labels"], "ignore": it["ignore"]} for it in items],
         "meta": [it["meta"] for it in items],
     }

@@ -88,14 +88,20 @@ class ProjectedPoints:
     """Points that land in the image, nearest last.
 
     col, row: int64 [n] pixel of each point; values: float32 [n, 3] the `CHANNELS` in [min_value, 1];
+    features: float32 [n, 5] the raw `POINT_FIELDS` (radar frame, m, m/s, dB), for a learned encoder;
     behind, outside: how many points were dropped for each reason.
     """
 
     col: np.ndarray
     row: np.ndarray
     values: np.ndarray
+    features: np.ndarray | None = None
     behind: int = 0
     outside: int = 0
+
+    def __post_init__(self) -> None:
+        if self.features is None:
+            self.features = np.zeros((len(self.col), len(POINT_FIELDS)), np.float32)
 
     def __len__(self) -> int:
         return len(self.col)
@@ -217,10 +223,12 @@ class RadarImager:
         ).astype(np.float32)
         order = np.flatnonzero(inside)
         order = order[np.argsort(-depth[order], kind="stable")]  # far first: the nearest is drawn on top
+        features = np.column_stack([c[f] for f in POINT_FIELDS]).astype(np.float32)
         return ProjectedPoints(
             col=col[order],
             row=row[order],
             values=values[order],
+            features=features[order],
             behind=int(np.count_nonzero(~front)),
             outside=int(np.count_nonzero(front & ~inside)),
         )

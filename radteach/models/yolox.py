@@ -9,7 +9,9 @@ radar pseudo-image (`radteach.data.radar_image`), and at each of the three backb
 
 a one-channel spatial attention map computed from the radar features re-weights every image channel
 (`RadarAttentionFusion`) before the neck. ``radar=False`` is the same network without the radar
-branch: the camera-only baseline.
+branch: the camera-only baseline. ``radar_input="learned"`` replaces the fixed pseudo-image channels by
+RV-YOLOX's learned ones: a small point transformer (`PointFeatureNet`) gives each radar point 3 features
+in (0, 1), drawn differentiably as disks at the point's pixel (`rasterize_points`).
 
 Sizes: ``depth`` and ``width`` multiply YOLOX's base depth (3 CSP blocks) and width (64 channels);
 `SIZES` lists YOLOX's own (nano 0.33/0.25, tiny 0.33/0.375, s 0.33/0.50, m 0.67/0.75, l 1.0/1.0,
@@ -46,6 +48,7 @@ SIZES: dict[str, tuple[float, float]] = {
 """(depth, width) multipliers of YOLOX's sizes (the official exps), plus ``cpu``."""
 
 STRIDES = (8, 16, 32)
+RADAR_INPUTS = ("image", "learned")
 MAX_LOG_WH = math.log(4096.0 / 8.0)  # box size predictions are clamped below this before exp()
 
 
@@ -227,6 +230,59 @@ class RadarAttentionFusion(nn.Module):
         return image * self.attention(radar)
 
 
+class PointFeatureNet(nn.Module):
+    """RV-YOLOX's point encoder, small: each point's (x, y, z, velocity, snr_db), divided by ``scale``, through
+    an MLP, one transformer encoder layer over the frame's points (padding masked), and a linear layer
+    to 3 features squashed into (0, 1) by a sigmoid. Padded points give 0."""
+
+    def __init__(self, dim: int = 32, heads: int = 4, layers: int = 1, scale: tuple[float, ...] = (5, 10, 2, 5, 40)):
+        super().__init__()
+        self.register_buffer("scale", torch.tensor([float(v) for v in scale]))
+        self.embed = nn.Sequential(nn.Linear(len(scale), dim), nn.ReLU(), nn.Linear(dim, dim))
+        layer = nn.TransformerEncoderLayer(dim, heads, 2 * dim, dropout=0.0, batch_first=True)
+        self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.out = nn.Linear(dim, 3)
+
+    def forward(self, points: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """points float [B, P, 5], mask bool [B, P] → features [B, P, 3] in (0, 1), 0 where padded."""
+        if points.shape[1] == 0:
+            return points.new_zeros(*points.shape[:2], 3)
+        attend = mask.clone()
+        attend[:, 0] |= ~mask.any(dim=1)  # a frame without points attends to its first (padded) slot
+        x = self.encoder(self.embed(points / self.scale), src_key_padding_mask=~attend)
+        return torch.sigmoid(self.out(x)) * mask[..., None]
+
+
+def disk_offsets(radius: int, device: Any = None) -> torch.Tensor:
+    """int64 [K, 2] (dx, dy) of the pixels within ``radius`` of a centre (dx² + dy² ≤ r²)."""
+    r = int(radius)
+    d = torch.arange(-r, r + 1, device=device)
+    dy, dx = torch.meshgrid(d, d, indexing="ij")
+    keep = dx**2 + dy**2 <= r * r
+    return torch.stack([dx[keep], dy[keep]], dim=1)
+
+
+def rasterize_points(
+    features: torch.Tensor, pixels: torch.Tensor, mask: torch.Tensor, size: tuple[int, int], radius: int
+) -> torch.Tensor:
+    """Draw per-point features [B, P, C] (≥ 0) as filled disks at ``pixels`` [B, P, 2] (col, row) into a
+    [B, C, H, W] image (``size`` = (H, W)); overlapping disks keep the channel-wise maximum (differentiable
+    towards the point that wins). Masked points and pixels outside the image are skipped."""
+    B, P, C = features.shape
+    H, W = size
+    out = features.new_zeros(B * H * W, C)
+    if P:
+        off = disk_offsets(radius, features.device)  # [K, 2]
+        col = pixels[..., 0, None] + off[:, 0]  # [B, P, K]
+        row = pixels[..., 1, None] + off[:, 1]
+        valid = mask[..., None] & (col >= 0) & (col < W) & (row >= 0) & (row < H)
+        b = torch.arange(B, device=features.device)[:, None, None]
+        idx = (b * H * W + row.clamp(0, H - 1) * W + col.clamp(0, W - 1))[valid]  # [N]
+        vals = features[:, :, None, :].expand(B, P, off.shape[0], C)[valid]  # [N, C]
+        out = out.scatter_reduce(0, idx[:, None].expand(-1, C), vals, reduce="amax", include_self=True)
+    return out.view(B, H, W, C).permute(0, 3, 1, 2)
+
+
 def anchor_points(sizes: list[tuple[int, int]], strides: tuple[int, ...], device: Any) -> tuple[torch.Tensor, ...]:
     """Cell centres float [A, 2] (x, y px) and their strides float [A] of feature maps ``sizes`` (h, w)."""
     centres, stride_list = [], []
@@ -243,6 +299,10 @@ class YOLOX(nn.Module):
     num_classes: object classes (the simulator's: 1, person). size: a key of `SIZES`; depth / width
     override its multipliers. radar_width: the radar backbone's width multiplier (default: ``width``).
     fusion_hidden: W0's output channels (default: half the radar stage's channels).
+    radar_input: ``image`` (the fixed depth / velocity / SNR pseudo-image of the batch, ``radar_image``) or
+    ``learned`` (RV-YOLOX's: `PointFeatureNet` gives each drawn point 3 features, drawn as disks of
+    ``radar_radius_px`` at its pixel, trained with the detector; reads ``radar_points``, ``radar_pixels``,
+    ``radar_mask``).
     """
 
     task = "detection"
@@ -256,6 +316,8 @@ class YOLOX(nn.Module):
         radar: bool = False,
         radar_width: float | None = None,
         fusion_hidden: int | None = None,
+        radar_input: str = "image",
+        radar_radius_px: int = 4,
     ):
         super().__init__()
         if size not in SIZES:
@@ -268,12 +330,18 @@ class YOLOX(nn.Module):
         for name, v in (("depth", depth), ("width", width), ("radar_width", radar_width)):
             if v is not None and not 0 < float(v) <= 4:
                 raise ConfigError(f"student.{name} is {v}, expected a multiplier in (0, 4]")
+        if radar_input not in RADAR_INPUTS:
+            raise ConfigError(f"student.radar_input is {radar_input!r}, expected one of {', '.join(RADAR_INPUTS)}")
         self.num_classes = int(num_classes)
         self.radar = bool(radar)
+        self.radar_input = radar_input
+        self.radar_radius_px = int(radar_radius_px)
         self.strides = STRIDES
         self.backbone = CSPDarknet(3, depth, width)
         channels = self.backbone.channels
         if self.radar:
+            if radar_input == "learned":
+                self.point_net = PointFeatureNet()
             self.radar_backbone = CSPDarknet(3, depth, float(radar_width or width))
             self.fusion = nn.ModuleList(RadarAttentionFusion(c, fusion_hidden) for c in self.radar_backbone.channels)
         self.neck = PAFPN(channels, depth)
@@ -282,9 +350,30 @@ class YOLOX(nn.Module):
     @property
     def input_spec(self) -> InputSpec:
         shapes = {"image": (3, -1, -1)}
-        if self.radar:
+        if self.radar and self.radar_input == "learned":
+            shapes.update({"radar_points": (-1, 5), "radar_pixels": (-1, 2), "radar_mask": (-1,)})
+        elif self.radar:
             shapes["radar_image"] = (3, -1, -1)
         return InputSpec(shapes)
+
+    def radar_image(self, batch: dict[str, Any]) -> torch.Tensor | None:
+        """The radar branch's input [B, 3, H, W]: the batch's pseudo-image, or the learned one."""
+        if not self.radar:
+            return None
+        image = batch["image"]
+        if self.radar_input == "learned":
+            missing = [k for k in ("radar_points", "radar_pixels", "radar_mask") if k not in batch]
+            if missing:
+                raise ConfigError(f"rv_yolox (learned radar features): batch lacks {', '.join(missing)}")
+            feats = self.point_net(batch["radar_points"].float(), batch["radar_mask"])
+            return rasterize_points(
+                feats, batch["radar_pixels"], batch["radar_mask"], tuple(image.shape[-2:]), self.radar_radius_px
+            ).to(image.dtype)
+        radar = batch.get("radar_image")
+        if radar is None or radar.shape != image.shape:
+            found = None if radar is None else list(radar.shape)
+            raise ConfigError(f"rv_yolox: batch radar_image is {found}, expected {list(image.shape)} like image")
+        return radar
 
     @staticmethod
     def _pad(x: torch.Tensor, multiple: int = 32) -> torch.Tensor:
@@ -298,10 +387,7 @@ class YOLOX(nn.Module):
         cls: [B, A, C] class logits; centres: [A, 2] anchor centres (px); strides: [A] (px).
         """
         image = batch["image"]
-        radar = batch.get("radar_image") if self.radar else None
-        if self.radar and (radar is None or radar.shape != image.shape):
-            found = None if radar is None else list(radar.shape)
-            raise ConfigError(f"rv_yolox: batch radar_image is {found}, expected {list(image.shape)} like image")
+        radar = self.radar_image(batch)
         feats = self.backbone(self._pad(image))
         if radar is not None:
             rfeats = self.radar_backbone(self._pad(radar))

@@ -96,10 +96,14 @@ def test_a_flip_moves_camera_image_radar_image_and_boxes_together(prepared):
             torch.testing.assert_close(b["image"], a["image"].flip(-1))
             torch.testing.assert_close(b["radar_image"], a["radar_image"].flip(-1))
             torch.testing.assert_close(b["boxes"][:, [2, 0]], 320 - a["boxes"][:, [0, 2]])
+            torch.testing.assert_close(b["radar_pixels"][:, 0], 319 - a["radar_pixels"][:, 0])
+            torch.testing.assert_close(b["radar_points"][:, 0], -a["radar_points"][:, 0])
         else:
             torch.testing.assert_close(b["image"], a["image"])
     item = plain[0]
     assert item["image"].shape == item["radar_image"].shape == (3, 240, 320) and item["radar_image"].any()
+    col, row = item["radar_pixels"][-1].tolist()  # the nearest point is drawn last, on top
+    assert item["radar_image"][:, row, col].gt(0).all() and item["radar_points"].shape == (len(fs.radar[0]), 5)
     bgr = fs.frames[0].astype(np.float32) / 255
     np.testing.assert_allclose(item["image"][0].numpy(), bgr[..., 2])  # channel 0 is red
 
@@ -112,6 +116,10 @@ def test_datamodule_batches_and_disjoint_sessions(prepared):
     batch = next(iter(dm.train_dataloader()))
     assert batch["image"].shape == batch["radar_image"].shape == (4, 3, 240, 320)
     assert len(batch["targets"]) == 4 and {m["group"] for m in batch["meta"]} == {"indoor"}
+    p = batch["radar_points"].shape[1]
+    assert batch["radar_pixels"].shape == (4, p, 2) and batch["radar_mask"].shape == (4, p)
+    index = {int(f): k for k, f in enumerate(fs.camera_frame)}
+    assert batch["radar_mask"].sum(dim=1).tolist() == [len(fs.radar[index[m["frame"]]]) for m in batch["meta"]]
     assert collate_detection([dm.val_set[0]])["targets"][0]["boxes"].shape[1] == 4
     assert dm.has_test and not FusionDataModule([fs], [val]).has_test
     with pytest.raises(ConfigError, match="more than one"):

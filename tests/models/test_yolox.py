@@ -28,7 +28,7 @@ def one_thread():
 
 
 def test_the_detector_configs_are_found_and_kept_apart_from_the_classifiers():
-    assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox"}
+    assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox", "rv_yolox_learned"}
     assert not {p.stem for p in classifier_configs()} & {"yolox", "rv_yolox"}
 
 
@@ -157,3 +157,53 @@ def test_bad_sizes_are_config_errors():
         YOLOX(width=0.0)
     with pytest.raises(ConfigError, match="radar_image"):
         YOLOX(radar=True)({"image": torch.rand(1, 3, 32, 32)})
+
+
+def test_rasterize_draws_disks_keeps_the_maximum_and_skips_padding():
+    from radteach.models.yolox import rasterize_points
+
+    feats = torch.tensor([[[0.5, 0.1], [0.2, 0.9], [0.7, 0.7]]])  # [1, 3 points, 2 channels]
+    pixels = torch.tensor([[[5, 3], [6, 3], [0, 0]]])
+    mask = torch.tensor([[True, True, False]])
+    img = rasterize_points(feats, pixels, mask, (8, 10), radius=1)
+    assert img.shape == (1, 2, 8, 10)
+    # radius 1: the centre and its 4 neighbours. Point 0 covers (5,3) (4,3) (6,3) (5,2) (5,4); point 1 (6,3) (5,3)
+    # (7,3) (6,2) (6,4); where both reach, each channel keeps the larger value.
+    lit = {(int(c), int(r)) for r, c in torch.nonzero(img[0, 0] > 0).tolist()}
+    assert lit == {(5, 3), (4, 3), (6, 3), (5, 2), (5, 4), (7, 3), (6, 2), (6, 4)}
+    assert img[0, :, 3, 5].tolist() == pytest.approx([0.5, 0.9]) and img[0, :, 3, 4].tolist() == pytest.approx(
+        [0.5, 0.1]
+    )
+    assert img[0, 0, 0, 0] == 0  # the padded point is not drawn
+    edge = rasterize_points(feats[:, :1], torch.tensor([[[0, 0]]]), mask[:, :1], (8, 10), radius=1)
+    assert int((edge[0, 0] > 0).sum()) == 3  # the disk is cut at the image border
+
+
+def test_learned_radar_features_train_with_the_detector():
+    torch.manual_seed(0)
+    model = instantiate(OmegaConf.load(CONF / "rv_yolox_learned.yaml"))
+    assert set(model.input_spec.shapes) == {"image", "radar_points", "radar_pixels", "radar_mask"}
+    batch = {
+        "image": torch.rand(2, 3, 64, 96),
+        "radar_points": torch.tensor([[[0.2, 3.0, 0.1, 1.0, 20.0], [0.0, 0.0, 0.0, 0.0, 0.0]]] * 2),
+        "radar_pixels": torch.tensor([[[40, 30], [0, 0]]] * 2),
+        "radar_mask": torch.tensor([[True, False], [False, False]]),  # the second frame has no radar points
+    }
+    targets = [{"boxes": torch.tensor([[30.0, 10.0, 50.0, 60.0]]), "labels": torch.tensor([0])}] * 2
+    yolox_loss(model(batch), targets, YoloxLossSettings())["loss"].backward()
+    for name, p in model.named_parameters():
+        assert p.grad is not None and torch.isfinite(p.grad).all(), name
+    assert sum(p.grad.abs().sum() for p in model.point_net.parameters()) > 0
+    drawn = model.radar_image(batch)
+    assert drawn[0, :, 30, 40].gt(0).all() and not drawn[1].any() and not drawn[0, :, 0, 0].any()
+    empty = {
+        **batch,
+        "radar_points": torch.zeros(2, 0, 5),
+        "radar_pixels": torch.zeros(2, 0, 2, dtype=torch.long),
+        "radar_mask": torch.zeros(2, 0, dtype=torch.bool),
+    }
+    assert torch.isfinite(model(empty)["obj"]).all()
+    with pytest.raises(ConfigError, match="radar_pixels"):
+        model({"image": batch["image"], "radar_points": batch["radar_points"], "radar_mask": batch["radar_mask"]})
+    with pytest.raises(ConfigError, match="radar_input"):
+        YOLOX(radar=True, radar_input="voxels")

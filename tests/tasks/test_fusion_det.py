@@ -96,6 +96,7 @@ def test_fusion_det_trains_on_fusion_folders_of_real_data(tmp_path):
             "+debug=fast",
             f"fusion_det.folders={{train: [{train_dir}], test: [{test_dir}]}}",
             "fusion_det.batch_size=2",
+            "fusion_det.students=[yolox,rv_yolox_learned]",
             f"out={tmp_path / 'run'}",
             "logger=csv",
         ],
@@ -103,6 +104,6 @@ def test_fusion_det_trains_on_fusion_folders_of_real_data(tmp_path):
     metrics = train(cfg)
     assert metrics["sessions/train"] == metrics["sessions/test"] == 1
     assert metrics["data/train/frames_without_radar"] == 1 and metrics["data/test/boxes_clipped"] == 1
-    for student in ("yolox", "rv_yolox"):
+    for student in ("yolox", "rv_yolox_learned"):
         value = metrics[f"{student}/test/site_b/AP50"]
         assert value == -1 or 0.0 <= value <= 1.0
