@@ -1,9 +1,10 @@
-"""`radteach bench detect`: frames/s of the fusion detectors (yolox, rv_yolox) at 320×240 on this machine.
+"""`radteach bench detect`: frames/s of the fusion detectors at 320×240 on this machine.
 
-Per student of conf/student (default yolox and rv_yolox) at ``--size``: inference frames/s of one
+Per student of conf/student (default yolox, rv_yolox, rv_yolox_learned) at ``--size``: inference frames/s of one
 frame at a time (``--batch``), network plus decoding and NMS (`models.yolox.detect`), after warm-up
 frames; for rv_yolox also the seconds to draw the radar pseudo-image of a frame of ``--points``
-points (`data.radar_image`). Inputs are random (the cost does not depend on the content).
+points (`data.radar_image`; rv_yolox_learned draws its own, inside the network, from ``--points`` points).
+Inputs are random (the cost does not depend on the content).
 """
 
 from __future__ import annotations
@@ -33,6 +34,23 @@ def _radar_draw_seconds(points: int, repeats: int = 50) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
+def _batch(shapes: dict, n: int, height: int, width: int, points: int) -> dict[str, torch.Tensor]:
+    """Random inputs for a detector's input spec: images, or radar points with pixels and a mask."""
+    batch: dict[str, torch.Tensor] = {}
+    for key in shapes:
+        if key in ("image", "radar_image"):
+            batch[key] = torch.rand(n, 3, height, width)
+        elif key == "radar_points":
+            batch[key] = torch.randn(n, points, 5)
+        elif key == "radar_pixels":
+            batch[key] = torch.stack(
+                [torch.randint(0, width, (n, points)), torch.randint(0, height, (n, points))], dim=-1
+            )
+        elif key == "radar_mask":
+            batch[key] = torch.ones(n, points, dtype=torch.bool)
+    return batch
+
+
 def main(argv: list[str]) -> int:
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
@@ -43,7 +61,9 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="radteach bench detect", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--students", nargs="+", default=["yolox", "rv_yolox"], help="conf/student names")
+    parser.add_argument(
+        "--students", nargs="+", default=["yolox", "rv_yolox", "rv_yolox_learned"], help="conf/student names"
+    )
     parser.add_argument("--size", default="cpu", help="student.size: cpu, nano, tiny, s, m, l, x (default cpu)")
     parser.add_argument("--frames", type=int, default=50, help="timed frames per student (default 50)")
     parser.add_argument("--warmup", type=int, default=5, help="untimed frames first (default 5)")
@@ -68,7 +88,7 @@ def main(argv: list[str]) -> int:
     for name in args.students:
         node = OmegaConf.merge(OmegaConf.load(config_dir() / "student" / f"{name}.yaml"), {"size": args.size})
         model = instantiate(node).eval()
-        batch = {k: torch.rand(args.batch, *s[:1], args.height, args.width) for k, s in model.input_spec.shapes.items()}
+        batch = _batch(model.input_spec.shapes, args.batch, args.height, args.width, args.points)
         with torch.inference_mode():
             for _ in range(max(0, args.warmup)):
                 detect(model(batch), (args.width, args.height))
@@ -79,10 +99,10 @@ def main(argv: list[str]) -> int:
             seconds = time.perf_counter() - t0
         result[f"{name}/frames_per_s"] = calls * args.batch / seconds
         result[f"{name}/params"] = sum(p.numel() for p in model.parameters())
-        if model.input_spec.shapes.get("radar_image"):
+        if "radar_image" in model.input_spec.shapes:
             result[f"{name}/radar_image_s"] = _radar_draw_seconds(args.points)
     for k, v in result.items():
-        print(f"{k:26s} {v:.4f}" if isinstance(v, float) else f"{k:26s} {v}")
+        print(f"{k:30s} {v:.4f}" if isinstance(v, float) else f"{k:30s} {v}")
     if args.json:
         with open(args.json, "x") as f:
             json.dump(result, f, indent=2)

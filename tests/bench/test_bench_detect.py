@@ -27,3 +27,4 @@ def test_bench_detect_writes_frames_per_second_of_both_detectors(tmp_path):
     figures = json.loads(out.read_text())
     assert figures["yolox/frames_per_s"] > 0 and figures["rv_yolox/frames_per_s"] > 0
     assert figures["rv_yolox/params"] > figures["yolox/params"] and figures["rv_yolox/radar_image_s"] > 0
+    assert figures["rv_yolox_learned/frames_per_s"] > 0
