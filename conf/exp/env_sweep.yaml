@@ -7,6 +7,9 @@ defaults:
   - har_indoor
   - _self_
 
+sessions:
+  count: 10                  # per environment (the same 10 for each seed): 4.5 GB of cached sessions each
+
 hydra:
   mode: MULTIRUN
   sweeper:

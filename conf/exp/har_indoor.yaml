@@ -10,13 +10,13 @@ defaults:
   - /radar: default
   - /teacher: default
   - /label: default
-  - override /student: pointnet_temporal
+  - override /student: micro_doppler_cnn   # 0.80 vs pointnet_temporal 0.72 (experiments/paper_tables.md)
   - override /data: null
   - _self_
 
 job: radteach.tasks.har_indoor.har_indoor
 sessions:
-  count: 10                  # simulated sessions; split 60/20/20 into train/val/test by session
+  count: 20                  # simulated sessions (30 s, ~0.45 GB each); split 60/20/20 into train/val/test by session
   first_seed: 0              # session k uses sim.seed = first_seed + k
   split: [0.6, 0.2, 0.2]
 sim:
@@ -37,6 +37,7 @@ windows:
 system:
   use_weights: false         # weight each sample's loss by the teacher's confidence
   target: hard               # hard (teacher's arg-max) or soft (its probabilities)
+learning_curve: null         # e.g. [1, 3, 6, 10]: also train on only the first k training sessions
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}
 workers: 2                   # processes for simulation and per-session DSP + teacher + labeler
 threads_per_worker: 1

@@ -9,6 +9,10 @@
 5. Test both on the test sessions against ground truth; the teacher alone is measured on the same
    sessions' camera frames.
 
+With ``learning_curve=[k1, k2, ...]`` the camera-labeled student is also trained on only the first k
+training sessions for each k (same validation and test sessions): ``curve/<k>/test/acc`` and
+``learning_curve.png``.
+
 metrics.json: ``test/camera_acc``, ``test/radar_acc``, ``test/radar_gt_acc``, ``test/similarity`` =
 1 − |camera − radar|, ``test/radar_minus_camera``, per-class F1 of both students (``radar/test/f1/...``,
 ``radar_gt/test/f1/...``), the labeler's ``label/*`` (configured assignment) and ``label_paper/*``.
@@ -87,8 +91,14 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     from radteach.eval.label_truth import summarise_label_counts
     from radteach.tasks.prepare_sessions import prepare_sessions
 
-    out = run_folder(cfg)
     s = cfg.sessions
+    n_train = len(split_sessions(int(s.count), list(s.split), int(cfg.seed))[0])
+    curve_sizes = sorted({int(k) for k in cfg.get("learning_curve") or []})
+    if curve_sizes and not 1 <= curve_sizes[0] <= curve_sizes[-1] <= n_train:
+        from radteach.errors import ConfigError
+
+        raise ConfigError(f"learning_curve is {curve_sizes}, expected sizes in 1 .. {n_train} (the training sessions)")
+    out = run_folder(cfg)
     seeds = [int(s.first_seed) + k for k in range(int(s.count))]
     paths = simulated_sessions(cfg, seeds)
     job_cfg = OmegaConf.to_container(cfg, resolve=True)
@@ -118,6 +128,10 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
             cfg, _datamodule(cfg, pick(train_i, True), pick(val_i, True), test, classes), out, prefix="radar_gt/"
         )
     )
+    for k in curve_sizes:
+        dm = _datamodule(cfg, pick(train_i[:k], False), pick(val_i, False), test, classes)
+        curve = fit_and_test(cfg, dm, out, prefix=f"curve/{k}/")
+        metrics[f"curve/{k}/test/acc"] = curve.get(f"curve/{k}/test/acc", 0.0)
     camera = teacher_accuracy([prepared[i] for i in test_i])
     radar = metrics.get("radar/test/acc", 0.0)
     metrics.update(
@@ -135,6 +149,10 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     evals = [json.loads((p / "eval.json").read_text()) for p in prepared]
     for name, prefix in (("labels", "label"), ("labels_paper", "label_paper")):
         metrics.update(summarise_label_counts([e[name] for e in evals if name in e], prefix))
+    if any(k.startswith("curve/") for k in metrics):
+        from radteach.eval.figures import save_learning_curve
+
+        save_learning_curve(metrics, len(train_i), out / "learning_curve.png")
     print_table(metrics)
     return metrics
 

@@ -55,7 +55,7 @@ def smoke(tmp_path, *overrides: str):
 
 @pytest.mark.slow
 def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
-    metrics = train(smoke(tmp_path))
+    metrics = train(smoke(tmp_path, "learning_curve=[1]"))
     for key in KEYS:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert metrics["test/similarity"] == pytest.approx(1 - abs(metrics["test/camera_acc"] - metrics["test/radar_acc"]))
@@ -63,6 +63,14 @@ def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
     assert saved["sessions/train"] + saved["sessions/val"] + saved["sessions/test"] == 3
     assert (tmp_path / "run" / "confusion_radar_test.png").is_file()
     assert len(list((tmp_path / "cache" / "prepared").iterdir())) == 3
+    assert 0.0 <= metrics["curve/1/test/acc"] <= 1.0
+    assert (tmp_path / "run" / "learning_curve.png").is_file()
+
+
+def test_learning_curve_larger_than_the_training_sessions_is_refused_before_any_work(tmp_path):
+    with pytest.raises(ConfigError, match=r"learning_curve is \[1, 9\], expected sizes in 1 .. 6"):
+        train(smoke(tmp_path, "sessions.count=10", "learning_curve=[1,9]"))
+    assert not (tmp_path / "cache").exists()
 
 
 @pytest.mark.slow
