@@ -34,6 +34,11 @@ fusion_det:
     velocity_mps: [-5.0, 5.0]
     snr_db: [0.0, 40.0]
     max_dt_s: 0.05           # one radar frame period at 20 Hz
+  figure:                    # radteach.eval.detection_figure: test frames with each student's boxes (null: none)
+    name: detections.png     # in the run folder
+    group: null              # the result group shown; null: the darkest (lowest mean pixel value)
+    frames: 4
+    min_score: 0.3           # boxes drawn from this score up
   system:                    # radteach.systems.fusion_detection.FusionDetectionSystem
     score_thresh: 0.01
     nms_iou: 0.65

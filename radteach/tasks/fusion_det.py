@@ -10,6 +10,10 @@
    measure; nothing at inference reads them). Validation and test frames never flip.
 4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
    the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions.
+5. ``fusion_det.figure``: ``detections.png`` in the run folder, test frames of the darkest group with every
+   student's boxes (`radteach.eval.detection_figure`); ``python -m radteach.tasks.fusion_det RUN_DIR`` redraws
+   it from the best checkpoints. ``python -m radteach.eval.detection_table RUN_DIR/metrics.json`` prints the
+   tables of experiments/fusion_tables.md.
 
 With ``fusion_det.folders`` (``{train: [DIR, ...], val: [...], test: [...]}``) steps 1–3 read real
 camera–radar detection data instead (`radteach.io.fusion_folder`: images, YOLO or COCO boxes, one radar
@@ -72,8 +76,8 @@ def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
     return out, classes or ()
 
 
-def _load_sessions(cfg: DictConfig) -> dict[str, list]:
-    """The `FusionSession` lists of each split over every environment."""
+def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> dict[str, list]:
+    """The `FusionSession` lists of each split of ``splits`` over every environment (others left empty)."""
     from radteach.data.fusion_frames import DetectionTargets, load_fusion_session
     from radteach.data.radar_image import RadarImageSettings
     from radteach.errors import ConfigError
@@ -93,7 +97,7 @@ def _load_sessions(cfg: DictConfig) -> dict[str, list]:
     out: dict[str, list] = {s: [] for s in SPLITS}
     for env_name in fd.envs:
         env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
-        all_seeds = [s for split in SPLITS for s in seeds[split]]
+        all_seeds = [s for split in splits for s in seeds[split]]
         paths = dict(zip(all_seeds, simulated_sessions(cfg, all_seeds, env=env), strict=True))
         points = dict(
             zip(
@@ -102,7 +106,7 @@ def _load_sessions(cfg: DictConfig) -> dict[str, list]:
                 strict=True,
             )
         )
-        for split in SPLITS:
+        for split in splits:
             for seed in seeds[split]:
                 session = load_session(paths[seed])
                 truth = camera_truth(session, load_ground_truth(session))
@@ -214,9 +218,12 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
             for k, v in s.stats.items():
                 metrics[f"data/{split}/{k}"] = metrics.get(f"data/{split}/{k}", 0.0) + float(v)
     students = list(fd.students)
+    systems = {}
     for name in students:
-        result, _ = fit_and_test_detector(cfg, name, datamodule, out, num_classes=max(1, len(classes)))
+        result, systems[name] = fit_and_test_detector(cfg, name, datamodule, out, num_classes=max(1, len(classes)))
         metrics.update(result)
+    if fd.get("figure") and datamodule.has_test:
+        save_figure(systems, datamodule.test_set, out, fd.figure)
     if len(students) == 2:
         a, b = students
         for key in [k for k in metrics if k.startswith(f"{a}/test/")]:
@@ -227,6 +234,63 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
+def save_figure(systems: dict[str, Any], test_set, out: Path, figure: DictConfig) -> None:
+    """``out/<figure.name>``: test frames of ``figure.group`` (null: the darkest group) with every student's
+    boxes (`radteach.eval.detection_figure`)."""
+    from radteach.eval.detection_figure import save_detection_figure
+
+    info = save_detection_figure(
+        systems,
+        test_set,
+        out / str(figure.get("name") or "detections.png"),
+        group=figure.get("group"),
+        frames=int(figure.get("frames") or 4),
+        min_score=float(figure.get("min_score") if figure.get("min_score") is not None else 0.3),
+    )
+    print(f"figure: {info['path']} ({info['group']}, display gain {info['gain']:.1f})")
+
+
+def load_detector(run: Path, name: str, num_classes: int = 1):
+    """Student ``name`` of a finished run (its ``config.yaml`` and ``<name>/checkpoints/best.ckpt``) as a
+    `FusionDetectionSystem`."""
+    import torch
+
+    from radteach.errors import ConfigError
+    from radteach.systems.fusion_detection import FusionDetectionSystem
+
+    run = Path(run)
+    cfg = OmegaConf.load(run / "config.yaml")
+    path = run / name / "checkpoints" / "best.ckpt"
+    if not path.is_file():
+        raise ConfigError(f"{path}: no checkpoint, expected a run with validation data (the checkpoint callback)")
+    system = FusionDetectionSystem(
+        _student(cfg, name, num_classes), optimizer=None, **OmegaConf.to_container(cfg.fusion_det.system, resolve=True)
+    )
+    system.load_state_dict(torch.load(path, map_location="cpu", weights_only=False)["state_dict"])
+    return system
+
+
+def figure_from_run(run: Path, extra: list[tuple[str, Path, str]] = ()) -> None:
+    """Redraw a finished run's figure from its ``config.yaml`` and best checkpoints on its test sessions;
+    ``extra``: (label, run folder, student) of other runs' students drawn beside them (e.g. a camera-only
+    baseline from a run with other radar settings: it reads the same camera frames).
+    ``python -m radteach.tasks.fusion_det RUN_DIR [LABEL=OTHER_RUN_DIR:STUDENT ...]``."""
+    from radteach.data.fusion_frames import FusionFrames
+
+    run = Path(run)
+    cfg = OmegaConf.load(run / "config.yaml")
+    fd = cfg.fusion_det
+    if fd.get("folders"):
+        sessions, classes = _load_folders(cfg)
+    else:
+        sessions, classes = _load_sessions(cfg, ("test",)), ("person",)
+    n = max(1, len(classes))
+    systems = {label: load_detector(other, student, n) for label, other, student in extra}
+    systems.update({name: load_detector(run, name, n) for name in fd.students})
+    figure = fd.get("figure") or OmegaConf.create({"name": "detections.png"})
+    save_figure(systems, FusionFrames(sessions["test"]), run, figure)
+
+
 def print_table(metrics: dict[str, float], students: list[str], envs: list[str]) -> None:
     """AP50, AP, APs and AR100 per environment and student."""
     cols = ("AP50", "AP", "APs", "AR100")
@@ -235,3 +299,10 @@ def print_table(metrics: dict[str, float], students: list[str], envs: list[str])
         for s in students:
             row = [metrics.get(f"{s}/test/{env + '/' if env else ''}{c}", float("nan")) for c in cols]
             print(f"{env or 'all':18s} {s:10s} " + " ".join(f"{v:7.3f}" for v in row))
+
+
+if __name__ == "__main__":
+    import sys
+
+    pairs = [a.split("=", 1) for a in sys.argv[2:]]
+    figure_from_run(Path(sys.argv[1]), [(k, Path(v.rsplit(":", 1)[0]), v.rsplit(":", 1)[1]) for k, v in pairs])

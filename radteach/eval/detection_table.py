@@ -1,0 +1,79 @@
+"""Markdown tables of a fusion detection run's metrics.json (`tasks.fusion_det`): the RV-YOLOX-table
+metrics per group and student, and issue 8's targets with the measured values.
+
+``python -m radteach.eval.detection_table RUN_DIR/metrics.json [camera_student fusion_student]`` prints them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+METRICS = ("AP", "AP50", "AP75", "APs", "APm", "APl", "AR1", "AR10", "AR100")
+
+TARGETS = (
+    ("indoor_lowlight", "AP50", 0.20, "fusion AP50 >= camera-only AP50 + 0.20 in low light"),
+    ("indoor_normal", "AP", -0.01, "fusion AP >= camera-only AP - 0.01 in normal light (indoor)"),
+    ("outdoor_near", "AP", -0.01, "fusion AP >= camera-only AP - 0.01 in normal light (outdoor, near)"),
+    ("outdoor_far", "AP", -0.01, "fusion AP >= camera-only AP - 0.01 in normal light (outdoor, far)"),
+    ("outdoor_far", "APs", 0.05, "fusion AP_small >= camera-only AP_small + 0.05 far away"),
+)
+"""(group, metric, smallest fusion − camera difference, wording) of issue 8."""
+
+
+def groups_of(metrics: Mapping[str, float], student: str) -> list[str]:
+    """The result groups (environments) that ``student`` has test metrics for, sorted."""
+    prefix = f"{student}/test/"
+    return sorted({k[len(prefix) :].split("/")[0] for k in metrics if k.startswith(prefix) and k.count("/") == 3})
+
+
+def _fmt(v: float | None) -> str:
+    if v is None:
+        return "—"
+    return "n/a" if v < 0 else f"{v:.3f}"
+
+
+def metric_table(metrics: Mapping[str, float], students: Sequence[str], group: str = "") -> str:
+    """One markdown table: a row per student (and their difference) of `METRICS` in ``group`` ('' = all)."""
+    g = f"{group}/" if group else ""
+    lines = ["| student | " + " | ".join(METRICS) + " |", "|---" * (len(METRICS) + 1) + "|"]
+    for s in students:
+        lines.append(f"| {s} | " + " | ".join(_fmt(metrics.get(f"{s}/test/{g}{m}")) for m in METRICS) + " |")
+    if len(students) == 2:
+        a, b = students
+        cells = []
+        for m in METRICS:
+            va, vb = metrics.get(f"{a}/test/{g}{m}"), metrics.get(f"{b}/test/{g}{m}")
+            cells.append("n/a" if va is None or vb is None or va < 0 or vb < 0 else f"{vb - va:+.3f}")
+        lines.append(f"| {b} − {a} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def target_table(metrics: Mapping[str, float], camera: str = "yolox", fusion: str = "rv_yolox") -> str:
+    """Issue 8's `TARGETS`: camera-only and fusion values, the difference, the bound and met / missed."""
+    lines = ["| target | camera | fusion | difference | needed | verdict |", "|---|---|---|---|---|---|"]
+    for group, m, bound, text in TARGETS:
+        c, f = metrics.get(f"{camera}/test/{group}/{m}"), metrics.get(f"{fusion}/test/{group}/{m}")
+        if c is None or f is None or c < 0 or f < 0:
+            lines.append(f"| {text} | {_fmt(c)} | {_fmt(f)} | n/a | {bound:+.2f} | not measurable |")
+            continue
+        d = f - c
+        lines.append(f"| {text} | {c:.3f} | {f:.3f} | {d:+.3f} | {bound:+.2f} | {'met' if d >= bound else 'missed'} |")
+    return "\n".join(lines)
+
+
+def markdown(metrics: Mapping[str, float], students: Sequence[str]) -> str:
+    """All tables: overall, per group, and the targets (when there are two students)."""
+    parts = ["### all test sessions", metric_table(metrics, students)]
+    for g in groups_of(metrics, students[0]):
+        parts += [f"### {g}", metric_table(metrics, students, g)]
+    if len(students) == 2:
+        parts += ["### targets (issue 8)", target_table(metrics, *students)]
+    return "\n\n".join(parts) + "\n"
+
+
+if __name__ == "__main__":
+    data = json.loads(Path(sys.argv[1]).read_text())
+    print(markdown(data, sys.argv[2:4] if len(sys.argv) >= 4 else ["yolox", "rv_yolox"]))
