@@ -5,6 +5,7 @@
 # into the sweep folder (multirun/train/<date>/<time>/).
 defaults:
   - har_indoor
+  - /sweep_case: indoor_normal   # swept below: the environment (+ where the training labels come from)
   - _self_
 
 sessions:
@@ -14,7 +15,7 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      env: indoor_normal,indoor_lowlight,outdoor_near,outdoor_far
+      sweep_case: indoor_normal,indoor_lowlight,outdoor_near,outdoor_far   # conf/sweep_case/
       seed: 0,1,2
   callbacks:
     sweep_table:

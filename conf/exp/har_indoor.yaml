@@ -19,6 +19,7 @@ sessions:
   count: 20                  # simulated sessions (30 s, ~0.45 GB each); split 60/20/20 into train/val/test by session
   first_seed: 0              # session k uses sim.seed = first_seed + k
   split: [0.6, 0.2, 0.2]
+  train_env: null            # train/val sessions from this env instead (e.g. indoor_normal when env is dark)
 sim:
   duration_s: 30.0
   num_people: [1, 3]

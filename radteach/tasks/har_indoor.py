@@ -3,7 +3,10 @@
 1. Simulate ``sessions.count`` sessions of ``cfg.env`` (cached by the hash of their settings).
 2. Per session (parallel, cached): radar DSP → tracks; camera teacher → camera tracks; correlation
    labeler → labels on the radar track frames (`tasks.prepare_sessions`).
-3. Split by session 60/20/20 (never windows of one session on two sides).
+3. Split by session 60/20/20 (never windows of one session on two sides). With
+   ``sessions.train_env`` the training and validation sessions are that environment's (same seeds),
+   the test sessions ``cfg.env``'s: the seed paper's low-light protocol, where the radar learns from
+   daytime labels of the room and is tested at night.
 4. Train the student on the teacher's labels (validation on the teacher's labels of the validation
    sessions, as a user without ground truth would), and the same student on ground-truth labels.
 5. Test both on the test sessions against ground truth; the teacher alone is measured on the same
@@ -26,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from radteach.config import config_dir
 from radteach.tasks.common import simulated_sessions
 from radteach.tasks.train import fit_and_test, run_folder
 
@@ -100,23 +104,33 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         raise ConfigError(f"learning_curve is {curve_sizes}, expected sizes in 1 .. {n_train} (the training sessions)")
     out = run_folder(cfg)
     seeds = [int(s.first_seed) + k for k in range(int(s.count))]
+    train_i, val_i, test_i = split_sessions(len(seeds), list(s.split), int(cfg.seed))
     paths = simulated_sessions(cfg, seeds)
+    train_paths = paths
+    if s.get("train_env"):  # labels from another environment's sessions (the camera cannot label in the dark)
+        env = OmegaConf.load(config_dir() / "env" / f"{s.train_env}.yaml")
+        fit_seeds = [seeds[i] for i in sorted([*train_i, *val_i])]
+        by_seed = dict(zip(fit_seeds, simulated_sessions(cfg, fit_seeds, env=env), strict=True))
+        train_paths = [by_seed.get(seed, path) for seed, path in zip(seeds, paths, strict=True)]
     job_cfg = OmegaConf.to_container(cfg, resolve=True)
     prep_cfg = {k: job_cfg[k] for k in ("radar", "teacher", "label")}
     prep_cfg["threads_per_worker"] = job_cfg.get("threads_per_worker", 1)
+    unique = list(dict.fromkeys([*paths, *train_paths]))
     with Progress() as bar:
-        task = bar.add_task("DSP + teacher + labeler", total=len(paths))
-        prepared = prepare_sessions(
-            paths,
+        task = bar.add_task("DSP + teacher + labeler", total=len(unique))
+        done = prepare_sessions(
+            unique,
             prep_cfg,
             Path(str(cfg.cache_dir)).expanduser() / "prepared",
             workers=int(cfg.workers),
             on_done=lambda _p: bar.advance(task),
         )
-    train_i, val_i, test_i = split_sessions(len(prepared), list(s.split), int(cfg.seed))
+    folder_of = dict(zip(unique, done, strict=True))
+    prepared = [folder_of[p] for p in paths]
+    prepared_fit = [folder_of[p] for p in train_paths]
     classes = CameraTracks.load(prepared[0] / "camera_tracks.npz").classes
-    pick = lambda idx, truth: [load_prepared(prepared[i], truth) for i in idx]  # noqa: E731
-    test = pick(test_i, True)
+    pick = lambda idx, truth: [load_prepared(prepared_fit[i], truth) for i in idx]  # noqa: E731
+    test = [load_prepared(prepared[i], True) for i in test_i]
     metrics: dict[str, float] = {}
     metrics.update(
         fit_and_test(

@@ -67,6 +67,15 @@ def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
     assert (tmp_path / "run" / "learning_curve.png").is_file()
 
 
+@pytest.mark.slow
+def test_train_env_takes_training_sessions_from_the_other_environment(tmp_path):
+    metrics = train(smoke(tmp_path, "env=indoor_lowlight", "sessions.train_env=indoor_normal"))
+    assert 0.0 <= metrics["test/radar_acc"] <= 1.0
+    prepared = sorted(p.name.split("_seed")[0] for p in (tmp_path / "cache" / "prepared").iterdir())
+    # all 3 dark sessions (the test one is used, the teacher's metrics need them) + daylight train and val
+    assert prepared == ["indoor_lowlight"] * 3 + ["indoor_normal"] * 2
+
+
 def test_learning_curve_larger_than_the_training_sessions_is_refused_before_any_work(tmp_path):
     with pytest.raises(ConfigError, match=r"learning_curve is \[1, 9\], expected sizes in 1 .. 6"):
         train(smoke(tmp_path, "sessions.count=10", "learning_curve=[1,9]"))
@@ -91,7 +100,7 @@ def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
         f"cache_dir={tmp_path / 'cache'}",
         "logger=csv",
         "workers=1",
-        "hydra.sweeper.params.env=outdoor_near",
+        "hydra.sweeper.params.sweep_case=outdoor_near",
         "hydra.sweeper.params.seed=0",
         f"hydra.sweep.dir={sweep}",
     ]
