@@ -46,6 +46,9 @@ fusion_det:
     loss: {}                 # radteach.systems.yolox_loss.YoloxLossSettings
 sim:
   duration_s: 20.0
+radar:
+  clutter_removal: false     # keep zero-Doppler returns: a person standing or lying still is one (with removal only
+                             # ~40 % of person boxes have a radar point; without, all: experiments/fusion_tables.md)
 optimizer:
   lr: 0.003
   weight_decay: 0.0005
