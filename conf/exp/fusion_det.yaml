@@ -58,7 +58,7 @@ callbacks:
     mode: max
   early_stopping: null
 trainer:
-  max_epochs: 8              # about 13 (yolox) and 18 (rv_yolox) minutes on 2 busy CPU cores at size cpu
+  max_epochs: 8              # about 11 (yolox) and 17 (rv_yolox) minutes on one busy CPU core at size cpu
   gradient_clip_val: 10.0
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}
 workers: 2                   # processes for simulation and the radar front end
