@@ -463,6 +463,12 @@ class LabeledDataModule(L.LightningDataModule):
             self.stats = self.train_set.stats if self.stats is None else self.stats
         if stage in (None, "fit", "validate") and self.val_set is None:
             self.val_set = self._dataset(self.val_sessions, train=False)
+            if self.val_sessions and not len(self.val_set):
+                names = ", ".join(s.session for s in self.val_sessions)
+                raise ConfigError(
+                    f"the validation sessions ({names}) give no labeled windows of {self.options['window']} "
+                    "frames, expected at least one (did the teacher label anything there? more sessions)"
+                )
         if stage in (None, "test", "predict") and self.test_set is None and self.test_sessions:
             self.test_set = self._dataset(self.test_sessions, train=False)
 

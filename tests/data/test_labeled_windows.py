@@ -248,6 +248,11 @@ def test_datamodule_splits_by_session_and_shares_the_training_constants():
         LabeledDataModule(train=[_session(name="a")], val=[_session(name="a")], class_names=["x"])
     with pytest.raises(DataFormatError, match="label 2"):
         LabeledDataModule(train=[_session(lambda t, f: 2, name="a")], val=[], class_names=["x", "y"])
+    unlabeled = LabeledDataModule(
+        train=[_session(name="a")], val=[_session(lambda t, f: -1, name="dark")], class_names=["x"], window=4
+    )
+    with pytest.raises(ConfigError, match=r"validation sessions \(dark\) give no labeled windows"):
+        unlabeled.setup("fit")
     dm = _module()
     dm.setup("fit")
     dm.setup("test")
