@@ -36,7 +36,7 @@ windows:
   max_points: 32
   batch_size: 64
 system:
-  use_weights: false         # weight each sample's loss by the teacher's confidence
+  use_weights: true          # weight each sample's loss by the teacher's confidence (val 0.739 vs 0.720 without)
   target: hard               # hard (teacher's arg-max) or soft (its probabilities)
 learning_curve: null         # e.g. [1, 3, 6, 10]: also train on only the first k training sessions
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}

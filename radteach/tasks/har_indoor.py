@@ -132,6 +132,8 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     pick = lambda idx, truth: [load_prepared(prepared_fit[i], truth) for i in idx]  # noqa: E731
     test = [load_prepared(prepared[i], True) for i in test_i]
     metrics: dict[str, float] = {}
+    truth_cfg = cfg.copy()  # ground truth has no teacher probabilities: its student trains on hard labels
+    truth_cfg.system.target = "hard"
     metrics.update(
         fit_and_test(
             cfg, _datamodule(cfg, pick(train_i, False), pick(val_i, False), test, classes), out, prefix="radar/"
@@ -139,7 +141,7 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     )
     metrics.update(
         fit_and_test(
-            cfg, _datamodule(cfg, pick(train_i, True), pick(val_i, True), test, classes), out, prefix="radar_gt/"
+            truth_cfg, _datamodule(cfg, pick(train_i, True), pick(val_i, True), test, classes), out, prefix="radar_gt/"
         )
     )
     for k in curve_sizes:

@@ -55,7 +55,7 @@ def smoke(tmp_path, *overrides: str):
 
 @pytest.mark.slow
 def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
-    metrics = train(smoke(tmp_path, "learning_curve=[1]"))
+    metrics = train(smoke(tmp_path, "learning_curve=[1]", "system.target=soft"))
     for key in KEYS:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert metrics["test/similarity"] == pytest.approx(1 - abs(metrics["test/camera_acc"] - metrics["test/radar_acc"]))
