@@ -35,7 +35,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import config_dir, to_settings
 from radteach.tasks.common import simulated_sessions
-from radteach.tasks.train import run_folder
+from radteach.tasks.train import run_folder, scheduler_from_config
 
 SPLITS = ("train", "val", "test")
 
@@ -146,16 +146,7 @@ def fit_and_test_detector(
     trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
     if not datamodule.has_val:
         trainer_cfg["limit_val_batches"] = 0
-    steps = len(datamodule.train_dataloader())
-    limit = trainer_cfg.get("limit_train_batches")
-    if limit is not None:
-        steps = min(steps, int(limit)) if limit >= 1 else max(1, int(steps * limit))
-    scheduler = None
-    if cfg.get("scheduler"):
-        sched = OmegaConf.to_container(cfg.scheduler, resolve=True)
-        if "total_steps" in sched and sched["total_steps"] is None:
-            sched["total_steps"] = max(1, steps * int(trainer_cfg["max_epochs"]))
-        scheduler = instantiate(sched)
+    scheduler = scheduler_from_config(cfg, datamodule, trainer_cfg)
     system = FusionDetectionSystem(
         model=model,
         optimizer=instantiate(cfg.optimizer),

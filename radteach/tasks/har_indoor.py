@@ -96,7 +96,8 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     from radteach.tasks.prepare_sessions import prepare_sessions
 
     s = cfg.sessions
-    n_train = len(split_sessions(int(s.count), list(s.split), int(cfg.seed))[0])
+    train_i, val_i, test_i = split_sessions(int(s.count), list(s.split), int(cfg.seed))
+    n_train = len(train_i)
     curve_sizes = sorted({int(k) for k in cfg.get("learning_curve") or []})
     if curve_sizes and not 1 <= curve_sizes[0] <= curve_sizes[-1] <= n_train:
         from radteach.errors import ConfigError
@@ -104,7 +105,6 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         raise ConfigError(f"learning_curve is {curve_sizes}, expected sizes in 1 .. {n_train} (the training sessions)")
     out = run_folder(cfg)
     seeds = [int(s.first_seed) + k for k in range(int(s.count))]
-    train_i, val_i, test_i = split_sessions(len(seeds), list(s.split), int(cfg.seed))
     paths = simulated_sessions(cfg, seeds)
     train_paths = paths
     if s.get("train_env"):  # labels from another environment's sessions (the camera cannot label in the dark)

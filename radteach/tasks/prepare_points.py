@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from radteach.tasks.session_cache import compute_missing, new_partial, publish
 
 VERSION = 1
 
@@ -32,19 +31,13 @@ def prepare_points_one(session_path: str, radar_cfg: dict, out_path: str) -> str
     from radteach.radar.pipeline import RadarSettings
 
     out = Path(out_path)
-    partial = out.with_name(f".partial-{out.name}-{os.getpid()}")
-    if partial.exists():
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True)
+    partial = new_partial(out)
     session = load_session(session_path)
     settings = to_settings(RadarSettings, radar_cfg, "radar")
     capture_points(session.radar_cfg, session.radar_frames(), session.radar_times, settings).save(
         partial / "frame_points.npz"
     )
-    try:
-        partial.rename(out)
-    except OSError:  # prepared meanwhile by another process
-        shutil.rmtree(partial, ignore_errors=True)
+    publish(partial, out)
     return out_path
 
 
@@ -59,19 +52,5 @@ def prepare_points(
     cache_dir = Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     outs = [cache_dir / f"{Path(s).name}_{points_key(Path(s), radar_cfg)}" for s in sessions]
-    todo = [(str(s), str(o)) for s, o in zip(sessions, outs, strict=True) if not (o / "frame_points.npz").is_file()]
-    for o in outs:
-        if (o / "frame_points.npz").is_file() and on_done:
-            on_done(o)
-    if workers <= 1 or len(todo) <= 1:
-        for s, o in todo:
-            prepare_points_one(s, radar_cfg, o)
-            if on_done:
-                on_done(Path(o))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-            for f in [pool.submit(prepare_points_one, s, radar_cfg, o) for s, o in todo]:
-                done = Path(f.result())
-                if on_done:
-                    on_done(done)
+    compute_missing(prepare_points_one, sessions, radar_cfg, outs, "frame_points.npz", workers, on_done)
     return [o / "frame_points.npz" for o in outs]

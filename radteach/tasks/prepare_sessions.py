@@ -20,14 +20,13 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import shutil
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from radteach.tasks.session_cache import compute_missing, new_partial, publish
 
 _TEACHERS: dict[str, Any] = {}  # per worker process: the teacher built once per config
 
@@ -106,10 +105,7 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     torch.set_num_threads(int(cfg.get("threads_per_worker") or 1))
     cv2.setNumThreads(1)
     out = Path(out_path)
-    partial = out.with_name(f".partial-{out.name}-{os.getpid()}")
-    if partial.exists():
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True)
+    partial = new_partial(out)
     session = load_session(session_path)
 
     tf = track_frames(
@@ -166,10 +162,7 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
             "person_frames": teacher_result.truth_people_frames,
         }
     (partial / "eval.json").write_text(json.dumps(evaluation))
-    try:
-        partial.rename(out)
-    except OSError:  # prepared meanwhile by another process
-        shutil.rmtree(partial, ignore_errors=True)
+    publish(partial, out)
     return out_path
 
 
@@ -184,19 +177,5 @@ def prepare_sessions(
     cache_dir = Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     outs = [cache_dir / f"{Path(s).name}_{prepare_key(Path(s), cfg)}" for s in sessions]
-    todo = [(str(s), str(o)) for s, o in zip(sessions, outs, strict=True) if not (o / "eval.json").is_file()]
-    for o in outs:
-        if (o / "eval.json").is_file() and on_done:
-            on_done(o)
-    if workers <= 1 or len(todo) <= 1:
-        for s, o in todo:
-            prepare_session(s, cfg, o)
-            if on_done:
-                on_done(Path(o))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-            for f in [pool.submit(prepare_session, s, cfg, o) for s, o in todo]:
-                done = Path(f.result())
-                if on_done:
-                    on_done(done)
+    compute_missing(prepare_session, sessions, cfg, outs, "eval.json", workers, on_done)
     return outs

@@ -48,6 +48,21 @@ def run_baselines(cfg: DictConfig, datamodule) -> dict[str, float]:
     return metrics
 
 
+def scheduler_from_config(cfg: DictConfig, datamodule, trainer_cfg: dict):
+    """``cfg.scheduler`` instantiated (None without one); a ``total_steps: null`` is filled with the
+    optimiser steps of the whole run (train batches, capped by ``limit_train_batches``, × max_epochs)."""
+    if not cfg.get("scheduler"):
+        return None
+    steps = len(datamodule.train_dataloader())
+    limit = trainer_cfg.get("limit_train_batches")
+    if limit is not None:
+        steps = min(steps, int(limit)) if limit >= 1 else max(1, int(steps * limit))
+    sched = OmegaConf.to_container(cfg.scheduler, resolve=True)
+    if "total_steps" in sched and sched["total_steps"] is None:
+        sched["total_steps"] = max(1, steps * int(trainer_cfg["max_epochs"]))
+    return instantiate(sched)
+
+
 def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> dict[str, float]:
     """Train ``cfg.student`` on ``datamodule`` with the trainer, logger and callbacks of ``cfg``, then
     test the best checkpoint once if the datamodule has a test set. Metric keys get ``prefix``; the
@@ -67,16 +82,7 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
     datamodule.setup("fit")
     model = instantiate(cfg.student, num_classes=datamodule.num_classes, in_features=datamodule.num_features)
     trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
-    steps = len(datamodule.train_dataloader())
-    limit = trainer_cfg.get("limit_train_batches")
-    if limit is not None:
-        steps = min(steps, int(limit)) if limit >= 1 else max(1, int(steps * limit))
-    scheduler = None
-    if cfg.get("scheduler"):
-        sched = OmegaConf.to_container(cfg.scheduler, resolve=True)
-        if "total_steps" in sched and sched["total_steps"] is None:
-            sched["total_steps"] = max(1, steps * int(trainer_cfg["max_epochs"]))
-        scheduler = instantiate(sched)
+    scheduler = scheduler_from_config(cfg, datamodule, trainer_cfg)
     per_step = scheduler is not None and "total_steps" in cfg.scheduler
     system_options = OmegaConf.to_container(cfg.system, resolve=True)
     system = ClassificationSystem(model=model, class_names=datamodule.class_names,
