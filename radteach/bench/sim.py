@@ -24,7 +24,7 @@ from radteach.profiles import DEFAULT_PROFILE
 from radteach.sim.camera import Renderer, SensorSettings
 from radteach.sim.humans import ActivitySegment, Person
 from radteach.sim.scene import SimPerson
-from radteach.sim.session_writer import RadarScene, auto_gain, camera_model, make_calibration, room_look
+from radteach.sim.session_writer import RadarScene, auto_exposure, camera_model, make_calibration, room_look
 from radteach.sim.settings import EnvSettings, SimSettings
 
 
@@ -69,7 +69,7 @@ def main(argv: list[str]) -> int:
                            "frames_per_s": 1 / radar_s}
         clothing = [p.clothing for p in people]
         for lux in (400.0, 2.0):
-            sensor = SensorSettings(gain=auto_gain(SensorSettings(), lux))
+            sensor = auto_exposure(SensorSettings(), lux)
             renderer = Renderer(camera_model(calib), room_look(env, 0), sensor, lux, 0)
             joints = [np.stack([p.person.joints(np.array([t]))[0] for p in people]) for t in times]
             renderer.render(list(joints[0]), clothing, rng)

@@ -22,7 +22,7 @@ from pathlib import Path
 from radteach.sim.settings import EnvSettings, SimSettings
 
 # Bump when the simulator's output changes for the same settings, so that old caches are not reused.
-SIMULATOR_VERSION = 1
+SIMULATOR_VERSION = 2  # 2: automatic exposure (daylight no longer saturates)
 
 
 def session_key(sim: SimSettings, env: EnvSettings) -> str:

@@ -44,9 +44,11 @@ JOINT_CHUNK = 200  # frames whose joints are evaluated at once
 
 def _rot(axis: str, deg: float) -> np.ndarray:
     c, s = np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))
-    return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
-            "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-            "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+    return {
+        "x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+        "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+        "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+    }[axis]
 
 
 def make_calibration(sim: SimSettings) -> CameraCalibration:
@@ -60,8 +62,7 @@ def make_calibration(sim: SimSettings) -> CameraCalibration:
     t = -R @ np.asarray(cam.offset_m, dtype=float)
     r = sim.radar
     pose = RadarPose(tuple(r.position_m), r.yaw_deg, r.pitch_deg, r.roll_deg)
-    return CameraCalibration(K=K, dist=tuple(cam.dist), width=cam.width, height=cam.height, R=R, t=t,
-                             radar_pose=pose)
+    return CameraCalibration(K=K, dist=tuple(cam.dist), width=cam.width, height=cam.height, R=R, t=t, radar_pose=pose)
 
 
 def camera_model(calib: CameraCalibration) -> CameraModel:
@@ -71,8 +72,17 @@ def camera_model(calib: CameraCalibration) -> CameraModel:
     R_wc = calib.R @ R_wr.T
     t_wc = calib.t - R_wc @ pos
     K = calib.K
-    return CameraModel(width=calib.width, height=calib.height, fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2],
-                       dist=tuple(calib.dist), R_wc=R_wc, t_wc=t_wc)
+    return CameraModel(
+        width=calib.width,
+        height=calib.height,
+        fx=K[0, 0],
+        fy=K[1, 1],
+        cx=K[0, 2],
+        cy=K[1, 2],
+        dist=tuple(calib.dist),
+        R_wc=R_wc,
+        t_wc=t_wc,
+    )
 
 
 def room_look(env: EnvSettings, seed: int) -> RoomLook:
@@ -81,32 +91,72 @@ def room_look(env: EnvSettings, seed: int) -> RoomLook:
     floor = np.full(3, room.floor_reflectance) * np.array([1.0, 0.96, 0.9])
     wall_rgb = tuple(np.full(3, room.wall_reflectance) * np.array([1.0, 0.97, 0.92]))
     half = room.width_m / 2
-    walls = [Wall((0.0, room.depth_m, 0.0), (0.0, -1.0, 0.0), room.width_m, room.height_m, wall_rgb,
-                  "facade" if room.outdoor else "plain")]
+    walls = [
+        Wall(
+            (0.0, room.depth_m, 0.0),
+            (0.0, -1.0, 0.0),
+            room.width_m,
+            room.height_m,
+            wall_rgb,
+            "facade" if room.outdoor else "plain",
+        )
+    ]
     if not room.outdoor:
         walls += [
             Wall((0.0, -0.3, 0.0), (0.0, 1.0, 0.0), room.width_m, room.height_m, wall_rgb, "plain"),
-            Wall((-half, room.depth_m / 2, 0.0), (1.0, 0.0, 0.0), room.depth_m + 0.6, room.height_m,
-                 tuple(np.array(wall_rgb) * 0.95), "plain"),
-            Wall((half, room.depth_m / 2, 0.0), (-1.0, 0.0, 0.0), room.depth_m + 0.6, room.height_m,
-                 tuple(np.array(wall_rgb) * 0.95), "plain"),
+            Wall(
+                (-half, room.depth_m / 2, 0.0),
+                (1.0, 0.0, 0.0),
+                room.depth_m + 0.6,
+                room.height_m,
+                tuple(np.array(wall_rgb) * 0.95),
+                "plain",
+            ),
+            Wall(
+                (half, room.depth_m / 2, 0.0),
+                (-1.0, 0.0, 0.0),
+                room.depth_m + 0.6,
+                room.height_m,
+                tuple(np.array(wall_rgb) * 0.95),
+                "plain",
+            ),
         ]
     for x, y, w, d, h, _ in room.furniture:
         walls.append(Wall((x, y - d / 2, 0.0), (0.0, -1.0, 0.0), w, h, (0.35, 0.25, 0.18), "wood"))
-    return RoomLook(floor_texture=room.floor, floor_rgb=tuple(floor), floor_rgb2=tuple(floor * 0.7),
-                    walls=walls, ceiling_height_m=None if room.outdoor else room.height_m,
-                    haze_m=60.0 if room.outdoor else None, seed=seed)
+    return RoomLook(
+        floor_texture=room.floor,
+        floor_rgb=tuple(floor),
+        floor_rgb2=tuple(floor * 0.7),
+        walls=walls,
+        ceiling_height_m=None if room.outdoor else room.height_m,
+        haze_m=60.0 if room.outdoor else None,
+        seed=seed,
+    )
 
 
-def auto_gain(sensor: SensorSettings, lux: float, max_analog_gain: float = 16.0, target_dn: float = 110.0) -> float:
-    """A webcam's automatic gain: the gain (DN/e⁻) that puts a mid-grey (ρ = 0.3) surface at `target_dn`,
-    between the unity setting (8-bit range = full well) and `max_analog_gain` times it. Dark scenes
-    therefore come out amplified and noisy, as a real camera's do, from the light level alone."""
+def auto_exposure(
+    sensor: SensorSettings,
+    lux: float,
+    target_dn: float = 128.0,
+    max_exposure_s: float = 0.033,
+    min_exposure_s: float = 1e-4,
+    max_analog_gain: float = 16.0,
+) -> SensorSettings:
+    """A webcam's automatic exposure: the sensor with the exposure and gain that put a mid-grey
+    (ρ = 0.3) surface at `target_dn` (half scale) under ``lux``.
+
+    Exposure first, at the unity gain (8-bit range = full well), between `min_exposure_s` and
+    `max_exposure_s` (the longest exposure that does not blur a walking person); only when the
+    longest exposure is still too dark does the analog gain rise, up to `max_analog_gain` times unity.
+    Daylight therefore gets a short exposure instead of a saturated frame, and a dark room comes out
+    amplified and noisy, as a real camera's does, from the light level alone.
+    """
     base = (2**sensor.bits - 1) / sensor.full_well_e
-    photons = 11260.0 * lux * sensor.exposure_s * sensor.pixel_size_um**2 * 0.3 * sensor.cfa_transmission
-    electrons = sensor.quantum_efficiency * photons / (4 * sensor.f_number**2)
-    wanted = target_dn / max(electrons, 1e-9)
-    return float(np.clip(wanted, base, base * max_analog_gain))
+    at_max = dataclasses.replace(sensor, exposure_s=max_exposure_s)
+    electrons_per_s = sensor.quantum_efficiency * 0.3 * at_max.photons_per_reflectance(lux) / max_exposure_s
+    exposure = float(np.clip(target_dn / max(base * electrons_per_s, 1e-9), min_exposure_s, max_exposure_s))
+    wanted = target_dn / max(electrons_per_s * exposure, 1e-9)
+    return dataclasses.replace(sensor, exposure_s=exposure, gain=float(np.clip(wanted, base, base * max_analog_gain)))
 
 
 def _people_joints(people: list[SimPerson], t: np.ndarray) -> np.ndarray:
@@ -119,8 +169,15 @@ def _people_joints(people: list[SimPerson], t: np.ndarray) -> np.ndarray:
 class RadarScene:
     """Per-frame scatterers of the people (and their optional ghosts) plus the static clutter cube."""
 
-    def __init__(self, sim: SimSettings, env: EnvSettings, cfg: ti_cfg.RadarConfig, calib: CameraCalibration,
-                 people: list[SimPerson], rng: np.random.Generator):
+    def __init__(
+        self,
+        sim: SimSettings,
+        env: EnvSettings,
+        cfg: ti_cfg.RadarConfig,
+        calib: CameraCalibration,
+        people: list[SimPerson],
+        rng: np.random.Generator,
+    ):
         self.sim, self.env, self.cfg, self.calib, self.people = sim, env, cfg, calib, people
         self.link = sim.radar.link
         self.backoff_db = cfg.profile.tx_backoff_db(0)
@@ -147,7 +204,7 @@ class RadarScene:
     def joints(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World joints ``[T, P, J, 3]`` at the start and at the end of each frame starting at ``times``."""
         both = _people_joints(self.people, np.concatenate([times, times + self.dt]))
-        return both[: len(times)], both[len(times):]
+        return both[: len(times)], both[len(times) :]
 
     def scatterers(self, j0: np.ndarray, j1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Radar-frame positions, velocities ``[S, 3]`` and complex amplitudes ``[S]`` of the body
@@ -218,8 +275,9 @@ def simulate_session(
     for start in range(0, n_radar, JOINT_CHUNK):
         j0, j1 = scene.joints(radar_t[start : start + JOINT_CHUNK])  # the motion model, vectorised over frames
         for k in range(len(j0)):
-            dca1000.write_frames(adc_path, scene.frame(j0[k], j1[k], radar_rng)[None], order=cfg.default_lvds_order,
-                                 mode=mode)
+            dca1000.write_frames(
+                adc_path, scene.frame(j0[k], j1[k], radar_rng)[None], order=cfg.default_lvds_order, mode=mode
+            )
             mode = "ab"
             if on_progress:
                 on_progress("radar", start + k + 1, n_radar)
@@ -228,14 +286,17 @@ def simulate_session(
     # Camera: its own clock; reference time = camera time + clock_offset_s.
     cam_t = camera_times(sim, clock_rng)
     ref_t = cam_t + sim.camera.clock_offset_s
-    sensor = SensorSettings()
-    sensor = dataclasses.replace(sensor, gain=auto_gain(sensor, env.lux))
+    sensor = auto_exposure(SensorSettings(), env.lux)
     renderer = Renderer(camera_model(calib), room_look(env, sim.seed), sensor, env.lux, sim.seed)
     clothing = [p.clothing for p in people]
     if sim.camera.format == "video":
         frames_rel = "camera/video.avi"
-        writer = cv2.VideoWriter(str(out / frames_rel), cv2.VideoWriter_fourcc(*"MJPG"), sim.camera.fps,
-                                 (sim.camera.width, sim.camera.height))
+        writer = cv2.VideoWriter(
+            str(out / frames_rel),
+            cv2.VideoWriter_fourcc(*"MJPG"),
+            sim.camera.fps,
+            (sim.camera.width, sim.camera.height),
+        )
         writer.set(cv2.VIDEOWRITER_PROP_QUALITY, sim.camera.jpeg_quality)
     else:
         frames_rel = "camera/frames/"
@@ -245,8 +306,9 @@ def simulate_session(
             chunk = _people_joints(people, ref_t[k : k + JOINT_CHUNK])
         joints = chunk[k % JOINT_CHUNK]
         visible = [j for j in joints if np.all(np.isfinite(j))]
-        image = renderer.render(visible, [c for c, j in zip(clothing, joints, strict=True)
-                                          if np.all(np.isfinite(j))], camera_rng)
+        image = renderer.render(
+            visible, [c for c, j in zip(clothing, joints, strict=True) if np.all(np.isfinite(j))], camera_rng
+        )
         if sim.camera.format == "video":
             writer.write(image)
         else:
@@ -263,13 +325,17 @@ def simulate_session(
         t=gt_t,
         person_id=np.array([p.person.id for p in people], dtype=np.int64),
         joints=_people_joints(people, gt_t).astype(np.float32),
-        activity=(np.stack([p.person.activity_index(gt_t) for p in people], axis=1) if people
-                  else np.zeros((len(gt_t), 0), dtype=np.int64)),
+        activity=(
+            np.stack([p.person.activity_index(gt_t) for p in people], axis=1)
+            if people
+            else np.zeros((len(gt_t), 0), dtype=np.int64)
+        ),
         joint_names=list(JOINT_NAMES),
         activities=list(ACTIVITIES),
-        people=[{"id": p.person.id, "height_m": p.person.height_m, "clothing": {k: list(v) for k, v in
-                                                                                  p.clothing.items()}}
-                for p in people],
+        people=[
+            {"id": p.person.id, "height_m": p.person.height_m, "clothing": {k: list(v) for k, v in p.clothing.items()}}
+            for p in people
+        ],
         rate_hz=sim.gt_rate_hz,
     )
     write_ground_truth(out, gt)
@@ -282,13 +348,24 @@ def simulate_session(
         "reference_clock": "radar",
         "environment": {"tags": list(env.tags), "description": env.description},
         "sensors": {
-            "radar": {"model": sim.radar.model, "cfg": "radar/radar.cfg", "adc": ["radar/adc_data.bin"],
-                      "lvds_order": None, "timestamps": "radar/frame_times.csv",
-                      "frame_rate_hz": 1.0 / cfg.frame_period_s, "clock_offset_s": 0.0},
-            "camera": {"model": "radteach simulated camera", "frames": frames_rel,
-                       "timestamps": "camera/frame_times.csv", "width": sim.camera.width,
-                       "height": sim.camera.height, "fps": float(sim.camera.fps),
-                       "clock_offset_s": float(sim.camera.clock_offset_s + sim.camera.offset_error_s)},
+            "radar": {
+                "model": sim.radar.model,
+                "cfg": "radar/radar.cfg",
+                "adc": ["radar/adc_data.bin"],
+                "lvds_order": None,
+                "timestamps": "radar/frame_times.csv",
+                "frame_rate_hz": 1.0 / cfg.frame_period_s,
+                "clock_offset_s": 0.0,
+            },
+            "camera": {
+                "model": "radteach simulated camera",
+                "frames": frames_rel,
+                "timestamps": "camera/frame_times.csv",
+                "width": sim.camera.width,
+                "height": sim.camera.height,
+                "fps": float(sim.camera.fps),
+                "clock_offset_s": float(sim.camera.clock_offset_s + sim.camera.offset_error_s),
+            },
         },
         "simulated": True,
         "ground_truth": "ground_truth",
