@@ -8,3 +8,4 @@ defaults:
 batch_size: 8                # frames per detector / pose batch
 min_track_frames: 8          # shorter camera tracks are dropped (flicker, false alarms)
 tracker: {}                  # radteach.camera.track.GroundTrackerSettings (defaults for a 15 fps camera)
+stitch: {}                   # radteach.camera.stitch.StitchSettings (join broken-off tracks afterwards); null: off

@@ -17,6 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from radteach.camera.calib import camera_centre_world, person_ground_positions
+from radteach.camera.stitch import StitchSettings, box_appearance, stitch_tracks
 from radteach.camera.track import GroundTracker, GroundTrackerSettings
 from radteach.camera.types import CameraTracks, Detections
 from radteach.errors import ConfigError
@@ -46,11 +47,13 @@ class TeacherSettings:
     batch_size: frames per detector / pose batch.
     min_track_frames: camera tracks with fewer frames are dropped (flicker, false alarms).
     tracker: the ground-plane tracker (`GroundTrackerSettings`).
+    stitch: joining broken-off tracks afterwards (`radteach.camera.stitch.StitchSettings`); None: off.
     """
 
     batch_size: int = 8
     min_track_frames: int = 8
     tracker: GroundTrackerSettings = field(default_factory=GroundTrackerSettings)
+    stitch: StitchSettings | None = field(default_factory=StitchSettings)
 
     def __post_init__(self) -> None:
         for name in ("batch_size", "min_track_frames"):
@@ -92,7 +95,7 @@ class Teacher:
         calib = session.calibration
         tracker = GroundTracker(self.settings.tracker, camera_centre_world(calib)[:2])
         total = session.num_camera_frames if stop is None else min(stop, session.num_camera_frames)
-        rows: dict[str, list] = {k: [] for k in ("t", "frame", "id", "box", "score", "kp", "ground")}
+        rows: dict[str, list] = {k: [] for k in ("t", "frame", "id", "box", "score", "kp", "ground", "look")}
         batch: list[tuple[int, float, np.ndarray]] = []
 
         def flush() -> None:
@@ -113,6 +116,8 @@ class Teacher:
                     rows["score"].append(det.scores[i])
                     rows["kp"].append(kp[i])
                     rows["ground"].append(filtered[i])
+                    if self.settings.stitch is not None:
+                        rows["look"].append(box_appearance(img, det.boxes[i]))
             if progress is not None:
                 progress(batch[-1][0] + 1, total)
             batch.clear()
@@ -135,6 +140,8 @@ class Teacher:
         box = np.asarray(rows["box"], dtype=np.float32)
         kp = np.asarray(rows["kp"], dtype=np.float32)
         ground = np.asarray(rows["ground"], dtype=np.float64)
+        if self.settings.stitch is not None:
+            ids = stitch_tracks(t, ids, ground, np.asarray(rows["look"]), self.settings.stitch)
         prob = np.zeros((n, len(classes)), dtype=np.float32)
         keep = np.zeros(n, dtype=bool)
         for track_id in np.unique(ids):
