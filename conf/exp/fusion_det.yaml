@@ -1,6 +1,8 @@
 # @package _global_
 # Camera-only YOLOX against RV-YOLOX (camera + radar pseudo-image) on simulated sessions in the four environments.
 # `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=6]`
+# `... "fusion_det.students=[faster_rcnn,rcf]"`: camera-only Faster R-CNN against the RCF-style detector (radar
+# cluster boxes as extra proposals, a radar feature fused per proposal), trained and tested on the same frames.
 # Trains both students identically on the mix of environments (ground-truth person boxes), tests each once on
 # held-out sessions (other seeds), and writes COCO AP / AP50 / AP75 / APs / APm / APl / AR1 / AR10 / AR100
 # overall and per environment, and rv_yolox − yolox, into metrics.json.
@@ -15,6 +17,7 @@ job: radteach.tasks.fusion_det.fusion_det
 fusion_det:
   envs: [indoor_normal, indoor_lowlight, outdoor_near, outdoor_far]
   students: [yolox, rv_yolox]  # conf/student files; trained identically, the deltas are second − first
+                             # (also faster_rcnn, rcf: torchvision's Faster R-CNN losses instead of SimOTA)
   size: cpu                  # student.size for both: cpu (2 CPU cores), nano, tiny, s, m, l, x (YOLOX's)
   depth: null                # override the size's multipliers
   width: null
@@ -34,16 +37,23 @@ fusion_det:
     velocity_mps: [-5.0, 5.0]
     snr_db: [0.0, 40.0]
     max_dt_s: 0.05           # one radar frame period at 20 Hz
+  radar_proposals:           # radteach.data.radar_proposals: each radar cluster (DBSCAN with radar.cluster) as an image
+                             # box, the rcf student's extra proposals (clusters behind the camera or outside the
+                             # image are dropped and counted: data/<split>/clusters_behind, clusters_outside)
+    margin_m: 0.05           # added to every side of the cluster's 3D box (m)
+    min_extent_m: [0.4, 0.3, 1.4]  # smallest 3D box [x, y, z] (m) about the cluster's centre (few points of a person);
+                             # with these, 83-85 % of person boxes have a radar box of IoU >= 0.5 (a 6 s session
+                             # of seed 77, indoor_normal and outdoor_far: no seed of the experiment's splits)
   figure:                    # radteach.eval.detection_figure: test frames with each student's boxes (null: none)
     name: detections.png     # in the run folder
     group: null              # the result group shown; null: the darkest (lowest mean pixel value)
     frames: 4
     min_score: 0.3           # boxes drawn from this score up
   system:                    # radteach.systems.fusion_detection.FusionDetectionSystem
-    score_thresh: 0.01
+    score_thresh: 0.01         # the detections of every student (yolox's decoding, Faster R-CNN's box head)
     nms_iou: 0.65
     max_det: 100
-    loss: {}                 # radteach.systems.yolox_loss.YoloxLossSettings
+    loss: {}                 # radteach.systems.yolox_loss.YoloxLossSettings (the YOLOX family only)
 sim:
   duration_s: 20.0
 radar:

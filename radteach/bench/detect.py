@@ -1,9 +1,10 @@
 """`radteach bench detect`: frames/s of the fusion detectors at 320×240 on this machine.
 
 Per student of conf/student (default yolox, rv_yolox, rv_yolox_learned) at ``--size``: inference frames/s of one
-frame at a time (``--batch``), network plus decoding and NMS (`models.yolox.detect`), after warm-up
-frames; for rv_yolox also the seconds to draw the radar pseudo-image of a frame of ``--points``
-points (`data.radar_image`; rv_yolox_learned draws its own, inside the network, from ``--points`` points).
+frame at a time (``--batch``), network plus decoding and NMS (`models.yolox.detect`, or the student's own
+``detect``: faster_rcnn, rcf with 4 radar proposal boxes a frame), after warm-up frames; for rv_yolox also
+the seconds to draw the radar pseudo-image of a frame of ``--points`` points (`data.radar_image`;
+rv_yolox_learned draws its own, inside the network, from ``--points`` points).
 Inputs are random (the cost does not depend on the content).
 """
 
@@ -48,6 +49,9 @@ def _batch(shapes: dict, n: int, height: int, width: int, points: int) -> dict[s
             )
         elif key == "radar_mask":
             batch[key] = torch.ones(n, points, dtype=torch.bool)
+        elif key == "radar_boxes":  # per image 4 boxes of a quarter of the image
+            x0, y0 = torch.rand(4, 1) * width * 0.75, torch.rand(4, 1) * height * 0.75
+            batch[key] = [torch.cat([x0, y0, x0 + width / 4, y0 + height / 4], dim=1)] * n
     return batch
 
 
@@ -89,13 +93,17 @@ def main(argv: list[str]) -> int:
         node = OmegaConf.merge(OmegaConf.load(config_dir() / "student" / f"{name}.yaml"), {"size": args.size})
         model = instantiate(node).eval()
         batch = _batch(model.input_spec.shapes, args.batch, args.height, args.width, args.points)
+        if callable(getattr(model, "detect", None)):  # a detector with its own decoding (faster_rcnn, rcf)
+            run = model.detect
+        else:
+            run = lambda b, m=model: detect(m(b), (args.width, args.height))  # noqa: E731
         with torch.inference_mode():
             for _ in range(max(0, args.warmup)):
-                detect(model(batch), (args.width, args.height))
+                run(batch)
             t0 = time.perf_counter()
             calls = max(1, args.frames // args.batch)
             for _ in range(calls):
-                detect(model(batch), (args.width, args.height))
+                run(batch)
             seconds = time.perf_counter() - t0
         result[f"{name}/frames_per_s"] = calls * args.batch / seconds
         result[f"{name}/params"] = sum(p.numel() for p in model.parameters())

@@ -5,18 +5,22 @@ frame nearest in time to each (`data.radar_image.align_frames`; camera frames wi
 and counted), that frame's points projected through the session's calibration, and the boxes of the
 frame from a `DetectionTargets` (built from any object with CameraTruth's ``frame``, ``box`` and
 ``ignore``, so this module never knows where the boxes came from). The radar points are kept as
-projected pixels and drawn when an item is read, so a flipped frame gets a flipped radar image.
+projected pixels and drawn when an item is read, so a flipped frame gets a flipped radar image. Each
+frame's radar clusters also become image boxes (`data.radar_proposals`), the RCF-style detector's radar
+proposals.
 `load_fusion_folder` does the same for a folder of images with boxes and one radar point file per
 image (`radteach.io.fusion_folder`: real camera–radar detection data).
 
 Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept; radar points
-drawn, behind the camera, outside the image; boxes clipped to the image and boxes dropped because
-nothing of them is inside it. Never a silent loss.
+drawn, behind the camera, outside the image; radar clusters proposed as boxes, behind the camera, outside
+the image; boxes clipped to the image and boxes dropped because nothing of them is inside it. Never a
+silent loss.
 
 Items (`FusionFrames`): ``image`` float32 [3, H, W] RGB in [0, 1], ``radar_image`` float32 [3, H, W],
 ``radar_points`` float32 [p, 5] (x, y, z, velocity, snr_db of the drawn points, far first) and
 ``radar_pixels`` int64 [p, 2] (their col, row) for a learned point encoder, ``boxes`` float32 [n, 4]
-(x0, y0, x1, y1 px), ``labels`` int64 [n], ``ignore`` bool [n], ``meta`` (session, camera frame, group).
+(x0, y0, x1, y1 px), ``labels`` int64 [n], ``ignore`` bool [n], ``radar_boxes`` float32 [k, 4] (the radar
+clusters' boxes, px), ``meta`` (session, camera frame, group).
 Batches (`collate_detection`) are what `FusionDetectionSystem` reads.
 """
 
@@ -33,6 +37,7 @@ import torch
 from torch.utils.data import DataLoader, Dataset
 
 from radteach.data.radar_image import ProjectedPoints, RadarImager, RadarImageSettings, align_frames
+from radteach.data.radar_proposals import RadarProposalSettings, radar_proposals
 from radteach.errors import ConfigError, DataFormatError
 from radteach.io.fusion_folder import FusionFolder, read_radar_points
 from radteach.io.session import Session
@@ -69,7 +74,8 @@ class FusionSession:
     name, group: the session's name and the group its results are reported under. frames: uint8
     [N, H, W, 3] BGR. camera_frame: int64 [N], the camera frame numbers. radar: per frame the
     `ProjectedPoints` of its radar frame. boxes, labels, ignore: per frame [n, 4] / [n] / [n].
-    imager: draws the radar images. stats: the counts of the module docstring.
+    imager: draws the radar images. stats: the counts of the module docstring. radar_boxes: per frame
+    float32 [k, 4], its radar clusters' boxes (`data.radar_proposals`).
     """
 
     name: str
@@ -82,6 +88,7 @@ class FusionSession:
     ignore: list[np.ndarray]
     imager: RadarImager
     stats: dict[str, int] = field(default_factory=dict)
+    radar_boxes: list[np.ndarray] = field(default_factory=list)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -102,6 +109,9 @@ STAT_KEYS = (
     "points_drawn",
     "points_behind",
     "points_outside",
+    "clusters",
+    "clusters_behind",
+    "clusters_outside",
     "boxes_clipped",
     "boxes_dropped",
 )
@@ -110,8 +120,10 @@ STAT_KEYS = (
 class _Collector:
     """Accumulates kept frames and the counts of the module docstring."""
 
-    def __init__(self, imager: RadarImager):
+    def __init__(self, imager: RadarImager, proposals: RadarProposalSettings | None = None):
         self.imager = imager
+        self.proposal_settings = proposals or RadarProposalSettings()
+        self.radar_boxes: list[np.ndarray] = []
         self.stats = dict.fromkeys(STAT_KEYS, 0)
         self.frames: list[np.ndarray] = []
         self.numbers: list[int] = []
@@ -122,6 +134,12 @@ class _Collector:
 
     def add(self, number: int, image: np.ndarray, points: Any, box: np.ndarray, label: np.ndarray, ignore: Any):
         proj = self.imager.project(points)
+        s = self.imager.settings
+        clusters = radar_proposals(points, self.imager.calib, self.proposal_settings, s.min_depth_m, s.border_margin)
+        self.stats["clusters"] += len(clusters)
+        self.stats["clusters_behind"] += clusters.behind
+        self.stats["clusters_outside"] += clusters.outside
+        self.radar_boxes.append(clusters.boxes)
         clipped, ok = _clip_boxes(box, self.imager.width, self.imager.height)
         self.stats["boxes_clipped"] += int(np.count_nonzero(np.any(clipped != box, axis=1) & ok))
         self.stats["boxes_dropped"] += int(np.count_nonzero(~ok))
@@ -148,6 +166,7 @@ class _Collector:
             ignore=self.ignore,
             imager=self.imager,
             stats=self.stats,
+            radar_boxes=self.radar_boxes,
         )
 
 
@@ -158,9 +177,11 @@ def load_fusion_session(
     settings: RadarImageSettings | None = None,
     frame_stride: int = 1,
     group: str = "",
+    proposals: RadarProposalSettings | None = None,
 ) -> FusionSession:
-    """Read one session (module docstring). Raises DataFormatError when no camera frame has a radar
-    frame within ``settings.max_dt_s`` (recordings that do not overlap in time)."""
+    """Read one session (module docstring); ``proposals``: how radar clusters become boxes. Raises
+    DataFormatError when no camera frame has a radar frame within ``settings.max_dt_s`` (recordings that do
+    not overlap in time)."""
     settings = settings or RadarImageSettings()
     if int(frame_stride) < 1:
         raise ConfigError(f"frame_stride is {frame_stride}, expected an integer >= 1")
@@ -185,7 +206,7 @@ def load_fusion_session(
             f"{rad[-1] if len(rad) else float('nan'):.2f} s), expected recordings that overlap in time"
         )
     keep = set(wanted[radar_of[wanted] >= 0].tolist())
-    out = _Collector(imager)
+    out = _Collector(imager, proposals)
     out.stats["camera_frames"] = len(wanted)
     out.stats["frames_without_radar"] = len(wanted) - len(keep)
     for i, _, img in session.iter_camera_frames(0, int(wanted[-1]) + 1):
@@ -198,14 +219,17 @@ def load_fusion_session(
 
 
 def load_fusion_folder(
-    folder: FusionFolder, settings: RadarImageSettings | None = None, group: str | None = None
+    folder: FusionFolder,
+    settings: RadarImageSettings | None = None,
+    group: str | None = None,
+    proposals: RadarProposalSettings | None = None,
 ) -> FusionSession:
     """Read a fusion folder (`radteach.io.fusion_folder`: images, boxes, one radar file per image) as one
     `FusionSession` (``name``: the folder's name; ``group``: default the same). Images without a radar
     file are dropped and counted; an image of another size than the calibration's is an error."""
     where = folder.root / "calibration.json"
     imager = RadarImager.from_dict(folder.calibration, settings or RadarImageSettings(), where=str(where))
-    out = _Collector(imager)
+    out = _Collector(imager, proposals)
     out.stats["camera_frames"] = len(folder.frames)
     for i, frame in enumerate(folder.frames):
         if frame.radar is None:
@@ -250,12 +274,14 @@ class FusionFrames(Dataset):
         proj = s.radar[i]
         radar = s.imager.draw(proj)
         boxes = s.boxes[i].copy()
+        radar_boxes = s.radar_boxes[i].copy() if s.radar_boxes else np.zeros((0, 4), np.float32)
         points = proj.features.copy()
         pixels = np.column_stack([proj.col, proj.row]).astype(np.int64)
         if self.augment and self.rng.random() < 0.5:
             width = image.shape[2]
             image, radar = image[:, :, ::-1], radar[:, :, ::-1]
             boxes[:, [0, 2]] = width - boxes[:, [2, 0]]
+            radar_boxes[:, [0, 2]] = width - radar_boxes[:, [2, 0]]
             pixels[:, 0] = width - 1 - pixels[:, 0]
             points[:, 0] = -points[:, 0]  # the mirrored scene: radar x (right) changes sign
         return {
@@ -266,13 +292,15 @@ class FusionFrames(Dataset):
             "boxes": torch.from_numpy(boxes),
             "labels": torch.from_numpy(s.labels[i].copy()),
             "ignore": torch.from_numpy(s.ignore[i].copy()),
+            "radar_boxes": torch.from_numpy(radar_boxes),
             "meta": {"session": s.name, "frame": int(s.camera_frame[i]), "group": s.group},
         }
 
 
 def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Stacked ``image`` and ``radar_image``; the drawn radar points padded: ``radar_points`` [B, P, 5],
-    ``radar_pixels`` [B, P, 2] (col, row), ``radar_mask`` [B, P]; ``targets`` and ``meta`` as lists."""
+    ``radar_pixels`` [B, P, 2] (col, row), ``radar_mask`` [B, P]; ``radar_boxes``, ``targets`` and ``meta`` as
+    lists (one entry per image)."""
     P = max(len(it["radar_points"]) for it in items)
     points = torch.zeros(len(items), P, items[0]["radar_points"].shape[1])
     pixels = torch.zeros(len(items), P, 2, dtype=torch.long)
@@ -286,6 +314,7 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "radar_points": points,
         "radar_pixels": pixels,
         "radar_mask": mask,
+        "radar_boxes": [it["radar_boxes"] for it in items],
         "targets": [{"boxes": it["boxes"], "labels": it["labels"], "ignore": it["ignore"]} for it in items],
         "meta": [it["meta"] for it in items],
     }

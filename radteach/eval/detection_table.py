@@ -1,7 +1,9 @@
 """Markdown tables of a fusion detection run's metrics.json (`tasks.fusion_det`): the RV-YOLOX-table
-metrics per group and student, and issue 8's targets with the measured values.
+metrics per group and student, the AP50 comparison of a camera-only student and its fusion student per
+group beside the paper's figures (RCF's table is AP50: Faster R-CNN vs rcf), and issue 8's targets.
 
-``python -m radteach.eval.detection_table RUN_DIR/metrics.json [camera_student fusion_student]`` prints them.
+``python -m radteach.eval.detection_table RUN_DIR/metrics.json [camera fusion [camera fusion ...]]`` prints
+them (default ``yolox rv_yolox``; e.g. ``faster_rcnn rcf``, or all four of a run that trained them).
 """
 
 from __future__ import annotations
@@ -21,6 +23,12 @@ TARGETS = (
     ("outdoor_far", "APs", 0.05, "fusion AP_small >= camera-only AP_small + 0.05 far away"),
 )
 """(group, metric, smallest fusion − camera difference, wording) of issue 8."""
+
+PAPER_AP50 = {
+    "rv_yolox": ("RV-YOLOX paper: AP50, YOLOX-X → RV-YOLOX-X (waterways)", 0.872, 0.912),
+    "rcf": ("RCF paper: person AP50, Faster R-CNN VGG-16 → RCF (their data)", 0.6422, 0.9252),
+}
+"""Per fusion student: (wording, camera-only AP50, fusion AP50) reported by its paper (other data and sizes)."""
 
 
 def groups_of(metrics: Mapping[str, float], student: str) -> list[str]:
@@ -64,16 +72,34 @@ def target_table(metrics: Mapping[str, float], camera: str = "yolox", fusion: st
     return "\n".join(lines)
 
 
+def ap50_table(metrics: Mapping[str, float], camera: str = "faster_rcnn", fusion: str = "rcf") -> str:
+    """AP50 of ``camera`` and ``fusion`` over all test sessions and per group, their difference, and the paper's
+    figures (`PAPER_AP50`) where the fusion student has them."""
+    lines = [f"| test sessions | {camera} AP50 | {fusion} AP50 | difference |", "|---|---|---|---|"]
+    for g in ["", *groups_of(metrics, camera)]:
+        key = f"test/{g}/AP50" if g else "test/AP50"
+        c, f = metrics.get(f"{camera}/{key}"), metrics.get(f"{fusion}/{key}")
+        d = "n/a" if c is None or f is None or c < 0 or f < 0 else f"{f - c:+.3f}"
+        lines.append(f"| {g or 'all'} | {_fmt(c)} | {_fmt(f)} | {d} |")
+    if fusion in PAPER_AP50:
+        text, c, f = PAPER_AP50[fusion]
+        lines.append(f"| {text} | {c:.3f} | {f:.3f} | {f - c:+.3f} |")
+    return "\n".join(lines)
+
+
 def markdown(metrics: Mapping[str, float], students: Sequence[str]) -> str:
-    """All tables: overall, per group, and the targets (when there are two students)."""
+    """All tables: overall and per group for every student; for each (camera, fusion) pair of ``students``
+    (when their number is even: first and second, third and fourth, ...) the AP50 comparison and the targets."""
     parts = ["### all test sessions", metric_table(metrics, students)]
     for g in groups_of(metrics, students[0]):
         parts += [f"### {g}", metric_table(metrics, students, g)]
-    if len(students) == 2:
-        parts += ["### targets (issue 8)", target_table(metrics, *students)]
+    if len(students) % 2 == 0:
+        for camera, fusion in zip(students[0::2], students[1::2], strict=True):
+            parts += [f"### AP50: {camera} vs {fusion}", ap50_table(metrics, camera, fusion)]
+            parts += [f"### targets (issue 8): {camera} vs {fusion}", target_table(metrics, camera, fusion)]
     return "\n\n".join(parts) + "\n"
 
 
 if __name__ == "__main__":
     data = json.loads(Path(sys.argv[1]).read_text())
-    print(markdown(data, sys.argv[2:4] if len(sys.argv) >= 4 else ["yolox", "rv_yolox"]))
+    print(markdown(data, sys.argv[2:] if len(sys.argv) >= 4 else ["yolox", "rv_yolox"]))

@@ -1,6 +1,10 @@
-"""`FusionDetectionSystem`: trains and evaluates a YOLOX-family detector (`radteach.models.yolox`).
+"""`FusionDetectionSystem`: trains and evaluates the fusion detectors and their camera-only baselines.
 
-Loss: `radteach.systems.yolox_loss` (SimOTA, BCE objectness and class, GIoU boxes). Evaluation: COCO's
+Loss: for a YOLOX-family detector (`radteach.models.yolox`) `radteach.systems.yolox_loss` (SimOTA, BCE
+objectness and class, GIoU boxes); a detector that computes its own losses (one with a ``losses(batch)``
+method, the Faster R-CNN family of `radteach.models.rcf`: torchvision's RPN and box-head losses) is trained
+on the sum it returns, and its ``detect(batch, score_thresh, nms_iou, max_det)`` gives the detections (it
+has no validation loss: torchvision computes its losses in training mode only). Evaluation: COCO's
 box metrics through torchmetrics' `MeanAveragePrecision` on its pycocotools backend (`CocoMetrics`),
 the figures of the RV-YOLOX table: AP (IoU .50:.95), AP50, AP75, APs / APm / APl (area < 32², < 96²,
 larger, px²), AR1 / AR10 / AR100. Ground-truth boxes flagged ``ignore`` are passed as COCO "crowd"
@@ -95,7 +99,8 @@ class CocoMetrics:
 
 
 class FusionDetectionSystem(L.LightningModule):
-    """model: a `YOLOX` (camera-only or RV-YOLOX); optimizer / scheduler: partials taking the parameters /
+    """model: a `YOLOX` (camera-only or RV-YOLOX) or a detector with its own ``losses`` and ``detect`` (Faster
+    R-CNN or RCF); optimizer / scheduler: partials taking the parameters /
     the optimizer; loss: `YoloxLossSettings` or its dict; score_thresh, nms_iou, max_det: decoding for
     evaluation (COCO evaluates down to low scores, hence 0.01); scheduler_interval: ``step`` or ``epoch``."""
 
@@ -120,18 +125,32 @@ class FusionDetectionSystem(L.LightningModule):
         self.coco = {"val": CocoMetrics(max_det), "test": CocoMetrics(max_det)}
         self.last_metrics: dict[str, dict[str, float]] = {}
 
-    def forward(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+    def forward(self, batch: dict[str, Any]) -> Any:
         return self.model(batch)
 
+    @property
+    def own_loss(self) -> bool:
+        """Whether the model computes its own losses and detections (``losses`` / ``detect``), not YOLOX's."""
+        return callable(getattr(self.model, "losses", None))
+
     def detections(self, batch: dict[str, Any], out: dict[str, torch.Tensor] | None = None) -> list[dict]:
-        """Per image boxes, scores, labels (`radteach.models.yolox.detect`)."""
+        """Per image boxes, scores, labels (`radteach.models.yolox.detect`, or the model's own ``detect``)."""
+        if self.own_loss:
+            return self.model.detect(batch, self.score_thresh, self.nms_iou, self.max_det)
         out = self.model(batch) if out is None else out
         h, w = batch["image"].shape[-2:]
         return detect(out, (int(w), int(h)), self.score_thresh, self.nms_iou, self.max_det)
 
     def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
-        losses = yolox_loss(self.model(batch), batch["targets"], self.loss_settings)
         bs = len(batch["image"])
+        if self.own_loss:
+            losses = self.model.losses(batch)
+            self.log("train/loss", losses["loss"], prog_bar=True, batch_size=bs)
+            for k, v in losses.items():
+                if k != "loss":
+                    self.log(f"train/{k}_loss", v, batch_size=bs)
+            return losses["loss"]
+        losses = yolox_loss(self.model(batch), batch["targets"], self.loss_settings)
         self.log("train/loss", losses["loss"], prog_bar=True, batch_size=bs)
         for k in ("obj", "cls", "box"):
             self.log(f"train/{k}_loss", losses[k], batch_size=bs)
@@ -139,10 +158,13 @@ class FusionDetectionSystem(L.LightningModule):
         return losses["loss"]
 
     def _eval_step(self, stage: str, batch: dict[str, Any]) -> None:
+        groups = [m.get("group", "") for m in batch["meta"]] if batch.get("meta") and stage == "test" else None
+        if self.own_loss:
+            self.coco[stage].update(self.detections(batch), batch["targets"], groups)
+            return
         out = self.model(batch)
         losses = yolox_loss(out, batch["targets"], self.loss_settings)
         self.log(f"{stage}/loss", losses["loss"], prog_bar=True, batch_size=len(batch["image"]))
-        groups = [m.get("group", "") for m in batch["meta"]] if batch.get("meta") and stage == "test" else None
         self.coco[stage].update(self.detections(batch, out), batch["targets"], groups)
 
     def _eval_end(self, stage: str) -> None:

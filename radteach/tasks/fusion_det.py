@@ -1,4 +1,5 @@
-"""`train +exp=fusion_det`: camera-only YOLOX against RV-YOLOX (camera + radar) on simulated sessions.
+"""`train +exp=fusion_det`: camera-only detectors against camera + radar fusion ones on simulated sessions:
+YOLOX against RV-YOLOX (default), Faster R-CNN against the RCF-style detector (``students=[faster_rcnn,rcf]``).
 
 1. Per environment of ``fusion_det.envs``: simulate (or reuse from the cache) train, validation and
    test sessions, each its own seed (``sessions.first_seed`` .. in that order): a test session is
@@ -6,10 +7,13 @@
 2. Per session (cached): every radar frame's point cloud from the radar front end
    (`tasks.prepare_points`).
 3. Per session: camera frames (every ``frame_stride``-th) with the radar pseudo-image of the nearest
-   radar frame and the ground-truth person boxes (`eval.camera_truth`: the training targets and the
-   measure; nothing at inference reads them). Validation and test frames never flip.
+   radar frame, that frame's radar clusters as image boxes (``fusion_det.radar_proposals``, DBSCAN with
+   ``radar.cluster``: the RCF-style detector's radar proposals, `data.radar_proposals`) and the
+   ground-truth person boxes (`eval.camera_truth`: the training targets and the measure; nothing at
+   inference reads them). Validation and test frames never flip.
 4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
-   the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions.
+   the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions
+   (YOLOX-family students with the SimOTA loss, the Faster R-CNN family with torchvision's losses).
 5. ``fusion_det.figure``: ``detections.png`` in the run folder, test frames of the darkest group with every
    student's boxes (`radteach.eval.detection_figure`); ``python -m radteach.tasks.fusion_det RUN_DIR`` redraws
    it from the best checkpoints. ``python -m radteach.eval.detection_table RUN_DIR/metrics.json`` prints the
@@ -21,21 +25,25 @@ point file per image); results are grouped by folder name and the class set is t
 
 metrics.json: ``<student>/test/AP``, ``AP50``, ``AP75``, ``APs``, ``APm``, ``APl``, ``AR1``, ``AR10``,
 ``AR100`` over all test sessions and ``<student>/test/<env>/...`` per environment; with two students
-``delta/test/[<env>/]<metric>`` = second − first (rv_yolox − yolox); ``<student>/train/seconds`` and
-``seconds_per_step``; the data's counts ``data/<split>/<count>`` (`FusionSession.stats`).
+``delta/test/[<env>/]<metric>`` = second − first (rv_yolox − yolox, rcf − faster_rcnn);
+``<student>/train/seconds`` and ``seconds_per_step``; the data's counts ``data/<split>/<count>``
+(`FusionSession.stats`, the radar proposals' ``clusters``, ``clusters_behind``, ``clusters_outside`` among them).
 """
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import config_dir, to_settings
 from radteach.tasks.common import simulated_sessions
 from radteach.tasks.train import run_folder, scheduler_from_config
+
+if TYPE_CHECKING:
+    from radteach.data.radar_proposals import RadarProposalSettings
 
 SPLITS = ("train", "val", "test")
 
@@ -48,6 +56,15 @@ def session_seeds(first_seed: int, counts: dict[str, int]) -> dict[str, list[int
         out[split] = list(range(seed, seed + n))
         seed += n
     return out
+
+
+def proposal_settings(cfg: DictConfig) -> RadarProposalSettings:
+    """`RadarProposalSettings` from ``fusion_det.radar_proposals`` with the radar front end's ``radar.cluster``."""
+    from radteach.data.radar_proposals import RadarProposalSettings
+
+    node = OmegaConf.to_container(cfg.fusion_det.get("radar_proposals") or {}, resolve=True)
+    node["cluster"] = OmegaConf.to_container(cfg.radar.cluster, resolve=True) if cfg.get("radar") else {}
+    return to_settings(RadarProposalSettings, node, "fusion_det.radar_proposals")
 
 
 def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
@@ -64,6 +81,7 @@ def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
             f"fusion_det.folders has {sorted(folders)}, expected train and test lists of folders (and optional val)"
         )
     settings = to_settings(RadarImageSettings, cfg.fusion_det.radar_image, "fusion_det.radar_image")
+    proposals = proposal_settings(cfg)
     out: dict[str, list] = {s: [] for s in SPLITS}
     classes: tuple[str, ...] | None = None
     for split in SPLITS:
@@ -72,7 +90,7 @@ def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
             if classes is not None and folder.classes != classes:
                 raise ConfigError(f"{path}: classes {list(folder.classes)}, expected {list(classes)} like the others")
             classes = folder.classes
-            out[split].append(load_fusion_folder(folder, settings))
+            out[split].append(load_fusion_folder(folder, settings, proposals=proposals))
     return out, classes or ()
 
 
@@ -92,6 +110,7 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> dict[st
         raise ConfigError(f"fusion_det.sessions is {counts}, expected train >= 1 and test >= 1 sessions per env")
     seeds = session_seeds(int(counts.get("first_seed", 0)), counts)
     settings = to_settings(RadarImageSettings, fd.radar_image, "fusion_det.radar_image")
+    proposals = proposal_settings(cfg)
     radar_cfg = OmegaConf.to_container(cfg.radar, resolve=True)
     cache = Path(str(cfg.cache_dir)).expanduser()
     out: dict[str, list] = {s: [] for s in SPLITS}
@@ -118,6 +137,7 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> dict[st
                         settings,
                         frame_stride=int(fd.frame_stride),
                         group=str(env.name),
+                        proposals=proposals,
                     )
                 )
     return out
