@@ -374,7 +374,10 @@ class FasterRCNNDetector(nn.Module):
                 "box": loss_box,
             }
         boxes, scores, labels = heads.postprocess_detections(class_logits, box_regression, proposals, sizes)
-        return [{"boxes": b, "scores": s, "labels": lab - 1} for b, s, lab in zip(boxes, scores, labels, strict=True)]
+        return [
+            {"boxes": b.float(), "scores": s.float(), "labels": lab - 1}  # float32 also under mixed precision
+            for b, s, lab in zip(boxes, scores, labels, strict=True)
+        ]
 
     def losses(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
         """Training losses (call in training mode): ``loss`` (their sum), ``rpn_obj``, ``rpn_box`` (the RPN's
