@@ -77,8 +77,10 @@ def _as_points(points: Any) -> np.ndarray:
 
 def cluster_extents(points: Any, settings: RadarProposalSettings) -> tuple[np.ndarray, np.ndarray]:
     """The 3D boxes of the frame's clusters (radar frame, m): ``lo``, ``hi`` float64 [k, 3], already widened
-    to ``min_extent_m`` and grown by ``margin_m`` (module docstring)."""
+    to ``min_extent_m`` and grown by ``margin_m`` (module docstring). Points with a non-finite x, y, z or
+    velocity take no part (the pseudo-image drops them too)."""
     pts = _as_points(points)
+    pts = pts[np.isfinite(np.column_stack([pts[f] for f in ("x", "y", "z", "velocity")])).all(axis=1)]
     _, labels = cluster_points(pts, settings.cluster)
     k = int(labels.max()) + 1 if len(labels) else 0
     xyz = np.column_stack([pts["x"], pts["y"], pts["z"]]).astype(np.float64)

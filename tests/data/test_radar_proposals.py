@@ -60,6 +60,8 @@ def test_clusters_behind_the_camera_or_outside_the_image_are_dropped_and_counted
     got = radar_proposals(points, CALIB)
     assert (got.clusters, got.behind, got.outside, len(got)) == (3, 1, 1, 1)
     assert 0 <= got.boxes[0, 0] < got.boxes[0, 2] <= W and 0 <= got.boxes[0, 1] < got.boxes[0, 3] <= H
+    points["x"][-1] = np.nan  # a broken point takes no part
+    assert len(radar_proposals(points, CALIB)) == 1
     empty = radar_proposals(np.zeros(0, POINT_DTYPE), CALIB)
     assert empty.boxes.shape == (0, 4) and empty.clusters == 0
 
