@@ -6,6 +6,7 @@
 defaults:
   - har_indoor
   - /sweep_case: indoor_normal   # swept below: the environment (+ where the training labels come from)
+  - override /teacher: all_scenes   # one teacher for every scene: the default weights know only indoor_normal
   - _self_
 
 sessions:
