@@ -91,3 +91,14 @@ def test_label_task_writes_the_labeled_folder_and_refuses_to_overwrite(session, 
     assert summary["labeled_rows"] == result["labeled_rows"] <= summary["radar_track_frames"]
     with pytest.raises(ConfigError, match="not empty"):
         label_session(cfg, progress=False)
+
+
+def test_all_scenes_teacher_builds_from_its_shipped_weights_and_its_recipe_composes(session):
+    from radteach.io.session import load_session
+    from radteach.tasks.common import build_teacher
+
+    teacher = build_teacher(compose("evaluate_teacher", ["teacher=all_scenes"]).teacher)
+    tracks = teacher.run(load_session(session), stop=10)
+    assert tracks.activity_prob.shape[1] == len(tracks.classes)
+    recipe = compose("train", ["+exp=teacher_synth_all"]).teacher_synth
+    assert list(recipe.envs) == ["indoor_normal", "outdoor_near", "outdoor_far"]
