@@ -16,7 +16,7 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      sweep_case: indoor_normal,indoor_lowlight,outdoor_near,outdoor_far   # conf/sweep_case/
+      sweep_case: indoor_normal,indoor_lowlight,outdoor_near,outdoor_far,cross_env   # conf/sweep_case/
       seed: 0,1,2
   callbacks:
     sweep_table:

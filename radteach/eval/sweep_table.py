@@ -31,12 +31,20 @@ PAPER = {
 }
 
 
+def row_name(cfg: DictConfig) -> str:
+    """The table row of a job: its test environment, and where it trained when that is several environments."""
+    fit = cfg.get("sessions", {}).get("train_env")
+    if fit is None or isinstance(fit, str):
+        return str(cfg.env.name)
+    return f"{cfg.env.name}, trained on {' + '.join(str(e) for e in fit)}"
+
+
 def collect(folder: Path) -> dict[str, list[dict[str, float]]]:
-    """Environment name → the metrics of each of its jobs under ``folder``."""
+    """Table row (`row_name`) → the metrics of each of its jobs under ``folder``."""
     runs: dict[str, list[dict[str, float]]] = {}
     for metrics_file in sorted(Path(folder).glob("*/metrics.json")):
         cfg = OmegaConf.load(metrics_file.parent / "config.yaml")
-        runs.setdefault(str(cfg.env.name), []).append(json.loads(metrics_file.read_text()))
+        runs.setdefault(row_name(cfg), []).append(json.loads(metrics_file.read_text()))
     return runs
 
 
@@ -74,7 +82,7 @@ def sweep_table(folder: str | Path) -> str:
             m = [means[e][k][0] for e in envs]
             s = [means[e][k][1] for e in envs]
             ax.bar(np.arange(len(envs)) + (k - 1) * width, m, width, yerr=s, label=COLUMNS[k][1], capsize=3)
-        ax.set_xticks(np.arange(len(envs)), envs)
+        ax.set_xticks(np.arange(len(envs)), [e.replace(", trained on ", "\n← ") for e in envs], fontsize=8)
         ax.set_ylabel("test accuracy")
         ax.set_ylim(0, 1)
         ax.legend(fontsize=8, loc="lower left")

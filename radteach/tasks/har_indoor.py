@@ -6,7 +6,8 @@
 3. Split by session 60/20/20 (never windows of one session on two sides). With
    ``sessions.train_env`` the training and validation sessions are that environment's (same seeds),
    the test sessions ``cfg.env``'s: the seed paper's low-light protocol, where the radar learns from
-   daytime labels of the room and is tested at night.
+   daytime labels of the room and is tested at night. A list of environments trains on the sessions
+   of each (the cross-environment row: trained on three environments, tested on the fourth).
 4. Train the student on the teacher's labels (validation on the teacher's labels of the validation
    sessions, as a user without ground truth would), and the same student on ground-truth labels.
 5. Test both on the test sessions against ground truth; the teacher alone is measured on the same
@@ -45,6 +46,18 @@ def split_sessions(n: int, fractions: list[float], seed: int) -> tuple[np.ndarra
     n_test = max(1, int(round(fractions[2] * n)))
     n_train = n - n_val - n_test
     return np.sort(order[:n_train]), np.sort(order[n_train : n_train + n_val]), np.sort(order[n_train + n_val :])
+
+
+def train_envs(value: object) -> list[str]:
+    """``sessions.train_env`` as a list of environment names: null → [], a name → [name], a list as it is."""
+    if value is None:
+        return []
+    names = [value] if isinstance(value, str) else list(value)
+    if not names or not all(isinstance(n, str) and n for n in names):
+        from radteach.errors import ConfigError
+
+        raise ConfigError(f"sessions.train_env is {value!r}, expected null, an environment name or a list of names")
+    return names
 
 
 def load_prepared(folder: Path, truth_labels: bool, assignment: str = "labels"):
@@ -97,7 +110,8 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
 
     s = cfg.sessions
     train_i, val_i, test_i = split_sessions(int(s.count), list(s.split), int(cfg.seed))
-    n_train = len(train_i)
+    fit_envs = train_envs(s.get("train_env"))
+    n_train = len(train_i) * max(1, len(fit_envs))
     curve_sizes = sorted({int(k) for k in cfg.get("learning_curve") or []})
     if curve_sizes and not 1 <= curve_sizes[0] <= curve_sizes[-1] <= n_train:
         from radteach.errors import ConfigError
@@ -106,16 +120,20 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     out = run_folder(cfg)
     seeds = [int(s.first_seed) + k for k in range(int(s.count))]
     paths = simulated_sessions(cfg, seeds)
-    train_paths = paths
-    if s.get("train_env"):  # labels from another environment's sessions (the camera cannot label in the dark)
-        env = OmegaConf.load(config_dir() / "env" / f"{s.train_env}.yaml")
+    if fit_envs:  # labels from other environments' sessions (the camera cannot label in the dark)
         fit_seeds = [seeds[i] for i in sorted([*train_i, *val_i])]
-        by_seed = dict(zip(fit_seeds, simulated_sessions(cfg, fit_seeds, env=env), strict=True))
-        train_paths = [by_seed.get(seed, path) for seed, path in zip(seeds, paths, strict=True)]
+        by_env = []
+        for name in fit_envs:
+            env = OmegaConf.load(config_dir() / "env" / f"{name}.yaml")
+            by_env.append(dict(zip(fit_seeds, simulated_sessions(cfg, fit_seeds, env=env), strict=True)))
+        train_paths = [by_seed[seeds[i]] for by_seed in by_env for i in train_i]
+        val_paths = [by_seed[seeds[i]] for by_seed in by_env for i in val_i]
+    else:
+        train_paths, val_paths = [paths[i] for i in train_i], [paths[i] for i in val_i]
     job_cfg = OmegaConf.to_container(cfg, resolve=True)
     prep_cfg = {k: job_cfg[k] for k in ("radar", "teacher", "label")}
     prep_cfg["threads_per_worker"] = job_cfg.get("threads_per_worker", 1)
-    unique = list(dict.fromkeys([*paths, *train_paths]))
+    unique = list(dict.fromkeys([*paths, *train_paths, *val_paths]))
     with Progress() as bar:
         task = bar.add_task("DSP + teacher + labeler", total=len(unique))
         done = prepare_sessions(
@@ -127,25 +145,27 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         )
     folder_of = dict(zip(unique, done, strict=True))
     prepared = [folder_of[p] for p in paths]
-    prepared_fit = [folder_of[p] for p in train_paths]
     classes = CameraTracks.load(prepared[0] / "camera_tracks.npz").classes
-    pick = lambda idx, truth: [load_prepared(prepared_fit[i], truth) for i in idx]  # noqa: E731
+    pick = lambda fit, truth: [load_prepared(folder_of[p], truth) for p in fit]  # noqa: E731
     test = [load_prepared(prepared[i], True) for i in test_i]
     metrics: dict[str, float] = {}
     truth_cfg = cfg.copy()  # ground truth has no teacher probabilities: its student trains on hard labels
     truth_cfg.system.target = "hard"
     metrics.update(
         fit_and_test(
-            cfg, _datamodule(cfg, pick(train_i, False), pick(val_i, False), test, classes), out, prefix="radar/"
+            cfg, _datamodule(cfg, pick(train_paths, False), pick(val_paths, False), test, classes), out, prefix="radar/"
         )
     )
     metrics.update(
         fit_and_test(
-            truth_cfg, _datamodule(cfg, pick(train_i, True), pick(val_i, True), test, classes), out, prefix="radar_gt/"
+            truth_cfg,
+            _datamodule(cfg, pick(train_paths, True), pick(val_paths, True), test, classes),
+            out,
+            prefix="radar_gt/",
         )
     )
     for k in curve_sizes:
-        dm = _datamodule(cfg, pick(train_i[:k], False), pick(val_i, False), test, classes)
+        dm = _datamodule(cfg, pick(train_paths[:k], False), pick(val_paths, False), test, classes)
         curve = fit_and_test(cfg, dm, out, prefix=f"curve/{k}/")
         metrics[f"curve/{k}/test/acc"] = curve.get(f"curve/{k}/test/acc", 0.0)
     camera = teacher_accuracy([prepared[i] for i in test_i])
@@ -157,8 +177,8 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
             "test/radar_gt_acc": metrics.get("radar_gt/test/acc", 0.0),
             "test/similarity": 1.0 - abs(camera - radar),
             "test/radar_minus_camera": radar - camera,
-            "sessions/train": float(len(train_i)),
-            "sessions/val": float(len(val_i)),
+            "sessions/train": float(len(train_paths)),
+            "sessions/val": float(len(val_paths)),
             "sessions/test": float(len(test_i)),
         }
     )
@@ -168,7 +188,7 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     if any(k.startswith("curve/") for k in metrics):
         from radteach.eval.figures import save_learning_curve
 
-        save_learning_curve(metrics, len(train_i), out / "learning_curve.png")
+        save_learning_curve(metrics, len(train_paths), out / "learning_curve.png")
     print_table(metrics)
     return metrics
 

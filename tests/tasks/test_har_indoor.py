@@ -9,7 +9,7 @@ import pytest
 
 from radteach.config import compose
 from radteach.errors import ConfigError
-from radteach.tasks.har_indoor import split_sessions
+from radteach.tasks.har_indoor import split_sessions, train_envs
 from radteach.tasks.train import train
 
 KEYS = (
@@ -68,12 +68,20 @@ def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
 
 
 @pytest.mark.slow
-def test_train_env_takes_training_sessions_from_the_other_environment(tmp_path):
-    metrics = train(smoke(tmp_path, "env=indoor_lowlight", "sessions.train_env=indoor_normal"))
+def test_train_env_takes_training_sessions_from_the_other_environments(tmp_path):
+    metrics = train(smoke(tmp_path, "env=indoor_lowlight", "sessions.train_env=[indoor_normal,outdoor_near]"))
     assert 0.0 <= metrics["test/radar_acc"] <= 1.0
+    assert (metrics["sessions/train"], metrics["sessions/val"], metrics["sessions/test"]) == (2, 2, 1)
     prepared = sorted(p.name.split("_seed")[0] for p in (tmp_path / "cache" / "prepared").iterdir())
-    # all 3 dark sessions (the test one is used, the teacher's metrics need them) + daylight train and val
-    assert prepared == ["indoor_lowlight"] * 3 + ["indoor_normal"] * 2
+    # all 3 dark sessions (the test one is used, the teacher's metrics need them) + each env's train and val
+    assert prepared == ["indoor_lowlight"] * 3 + ["indoor_normal"] * 2 + ["outdoor_near"] * 2
+
+
+def test_train_env_is_a_name_or_a_list_of_names():
+    assert train_envs(None) == [] and train_envs("indoor_normal") == ["indoor_normal"]
+    assert train_envs(["indoor_normal", "outdoor_near"]) == ["indoor_normal", "outdoor_near"]
+    with pytest.raises(ConfigError, match="sessions.train_env"):
+        train_envs([])
 
 
 def test_learning_curve_larger_than_the_training_sessions_is_refused_before_any_work(tmp_path):
