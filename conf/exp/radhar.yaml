@@ -7,6 +7,7 @@ defaults:
   - override /student: point_tcn
   - override /data: radhar
 baselines: [hgb, svm, mlp, cnn_bilstm]
+ensemble: hgb                # also the student averaged with HGB (weight chosen on validation): ensemble/test_acc
 optimizer:
   lr: 0.003
   weight_decay: 0.05

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
@@ -67,6 +68,12 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
     """Train ``cfg.student`` on ``datamodule`` with the trainer, logger and callbacks of ``cfg``, then
     test the best checkpoint once if the datamodule has a test set. Metric keys get ``prefix``; the
     test confusion matrix goes to ``out/confusion_<prefix>test.png``."""
+    return fit_system(cfg, datamodule, out, prefix)[0]
+
+
+def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
+    """`fit_and_test`'s metrics and the trained `ClassificationSystem` (the best checkpoint's weights
+    when a test ran)."""
     import lightning as L
     from hydra.utils import get_class
 
@@ -111,15 +118,45 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
         if confusion is not None:
             save_confusion(confusion, datamodule.class_names, out / f"confusion_{prefix.replace('/', '_')}test.png",
                            title=f"{type(model).__name__} on the test set")
-    return {f"{prefix}{k}": v for k, v in metrics.items()}
+    return {f"{prefix}{k}": v for k, v in metrics.items()}, system
+
+
+def ensemble_with_hgb(cfg: DictConfig, system, datamodule) -> dict[str, float]:
+    """`radteach.eval.ensemble` of the trained student and the gradient-boosting baseline (fitted here on
+    the same training windows), weight chosen on the validation windows."""
+    from radteach.data.radhar import RadharWindows, window_feature_matrix
+    from radteach.eval import baselines
+    from radteach.eval.ensemble import ensemble_metrics, window_probs
+
+    node = cfg.get("baseline_options")
+    options = (OmegaConf.to_container(node, resolve=True) if node is not None else {}).get("hgb", {})
+    hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **options)["model"]
+    student, other, labels = [], [], []
+    files = []
+    for recordings, loader in ((datamodule.val_recordings, datamodule.val_dataloader()),
+                               (datamodule.test_recordings, datamodule.test_dataloader())):  # fmt: skip
+        probs, y = window_probs(system.eval_model(), loader)
+        windows = RadharWindows(recordings, length=datamodule.window, stride=datamodule.stride)
+        x, y_hgb = window_feature_matrix(windows)
+        if not np.array_equal(y, y_hgb):
+            from radteach.errors import DataFormatError
+
+            raise DataFormatError("ensemble: the student's and the baseline's windows differ in order or number")
+        student.append(probs)
+        other.append(hgb.predict_proba(x))
+        labels.append(y)
+        files = [str(windows.recordings[r].path) for r in windows.index[:, 0]]
+    return ensemble_metrics((student[0], student[1]), (other[0], other[1]), labels[0], labels[1], files)
 
 
 def train_student(cfg: DictConfig) -> dict[str, float]:
     """The default job: train one student on ``cfg.data``, test it, run the baselines beside it."""
     out = run_folder(cfg)
     datamodule = instantiate(cfg.data)
-    metrics = fit_and_test(cfg, datamodule, out)
+    metrics, system = fit_system(cfg, datamodule, out)
     metrics.update(run_baselines(cfg, datamodule))
+    if cfg.get("ensemble") == "hgb" and getattr(datamodule, "test_recordings", None):
+        metrics.update(ensemble_with_hgb(cfg, system, datamodule))
     return metrics
 
 

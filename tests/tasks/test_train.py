@@ -40,7 +40,8 @@ def test_radhar_experiment_smoke(roots, tmp_path):
     saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert saved == pytest.approx(metrics)
     keys = ["test/acc", "test/file_acc", *[f"test/f1/{a}" for a in ACTIVITIES],
-            *[f"baseline/{b}/test_acc" for b in ("hgb", "svm", "mlp", "cnn_bilstm")]]
+            *[f"baseline/{b}/test_acc" for b in ("hgb", "svm", "mlp", "cnn_bilstm")],
+            "ensemble/weight", "ensemble/val_acc", "ensemble/test_acc", "ensemble/test_file_acc"]
     for key in keys:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert (tmp_path / "run" / "confusion_test.png").is_file()
