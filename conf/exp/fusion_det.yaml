@@ -30,6 +30,8 @@ fusion_det:
                              # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
   frame_stride: 2            # every 2nd camera frame (7.5 Hz): neighbouring frames are nearly the same image
   batch_size: 8
+  camera_dropout: 0.0        # share of training frames with a black camera image (RCF paper: camera-disabled frames)
+  radar_dropout: 0.0         # share of training frames with no radar
   num_workers: 0
   radar_image:               # radteach.data.radar_image.RadarImageSettings
     radius_px: 4

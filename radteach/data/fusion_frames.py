@@ -251,9 +251,26 @@ def load_fusion_folder(
 
 class FusionFrames(Dataset):
     """All frames of ``sessions`` (same image size); ``augment``: a horizontal flip of half the items
-    (camera image, radar image and boxes together), drawn from a generator seeded with ``seed``."""
+    (camera image, radar image and boxes together), drawn from a generator seeded with ``seed``.
 
-    def __init__(self, sessions: Sequence[FusionSession], augment: bool = False, seed: int = 0):
+    camera_dropout / radar_dropout (training only, with ``augment``): the share of items whose camera image
+    is black (a camera disabled or blind at night) or whose radar is empty (no image, points or radar
+    boxes), as in the RCF paper's training mix (1,617 frames without camera, 348 without radar). A fusion
+    detector then has to find people from the radar alone now and then, instead of learning to ignore it
+    where the camera suffices; a camera-only detector sees the same black frames.
+    """
+
+    def __init__(
+        self,
+        sessions: Sequence[FusionSession],
+        augment: bool = False,
+        seed: int = 0,
+        camera_dropout: float = 0.0,
+        radar_dropout: float = 0.0,
+    ):
+        for name, value in (("camera_dropout", camera_dropout), ("radar_dropout", radar_dropout)):
+            if not 0.0 <= float(value) < 1.0:
+                raise ConfigError(f"fusion_det.{name} is {value!r}, expected a share in [0, 1)")
         if not sessions:
             raise DataFormatError("FusionFrames: no sessions given, expected at least one")
         sizes = {s.frames.shape[1:] for s in sessions}
@@ -262,6 +279,7 @@ class FusionFrames(Dataset):
         self.sessions = list(sessions)
         self.index = [(k, i) for k, s in enumerate(self.sessions) for i in range(len(s))]
         self.augment = augment
+        self.camera_dropout, self.radar_dropout = float(camera_dropout), float(radar_dropout)
         self.rng = np.random.default_rng(seed)
 
     def __len__(self) -> int:
@@ -284,6 +302,11 @@ class FusionFrames(Dataset):
             radar_boxes[:, [0, 2]] = width - radar_boxes[:, [2, 0]]
             pixels[:, 0] = width - 1 - pixels[:, 0]
             points[:, 0] = -points[:, 0]  # the mirrored scene: radar x (right) changes sign
+        if self.augment and self.camera_dropout and self.rng.random() < self.camera_dropout:
+            image = np.zeros_like(image)
+        elif self.augment and self.radar_dropout and self.rng.random() < self.radar_dropout:
+            radar, radar_boxes = np.zeros_like(radar), radar_boxes[:0]
+            points, pixels = points[:0], pixels[:0]
         return {
             "image": torch.from_numpy(np.ascontiguousarray(image)),
             "radar_image": torch.from_numpy(np.ascontiguousarray(radar)),
@@ -323,7 +346,8 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
 class FusionDataModule(L.LightningDataModule):
     """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only; val and
     test may be empty);
-    batch_size; num_workers: loader processes (0: in the training process); seed: augmentation."""
+    batch_size; num_workers: loader processes (0: in the training process); seed: augmentation;
+    camera_dropout, radar_dropout: of the training frames (`FusionFrames`)."""
 
     def __init__(
         self,
@@ -333,12 +357,16 @@ class FusionDataModule(L.LightningDataModule):
         batch_size: int = 8,
         num_workers: int = 0,
         seed: int = 0,
+        camera_dropout: float = 0.0,
+        radar_dropout: float = 0.0,
     ):
         super().__init__()
         names = [s.name for s in (*train, *(val or []), *(test or []))]
         if len(set(names)) != len(names):
             raise ConfigError("fusion data: a session is in more than one of train / val / test, expected disjoint")
-        self.train_set = FusionFrames(train, augment=True, seed=seed)
+        self.train_set = FusionFrames(
+            train, augment=True, seed=seed, camera_dropout=camera_dropout, radar_dropout=radar_dropout
+        )
         self.val_set = FusionFrames(val) if val else None
         self.test_set = FusionFrames(test) if test else None
         self.batch_size = int(batch_size)

@@ -221,6 +221,8 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
         batch_size=int(fd.batch_size),
         num_workers=int(fd.get("num_workers") or 0),
         seed=int(cfg.seed),
+        camera_dropout=float(fd.get("camera_dropout") or 0.0),
+        radar_dropout=float(fd.get("radar_dropout") or 0.0),
     )
     metrics: dict[str, float] = {}
     for split in SPLITS:

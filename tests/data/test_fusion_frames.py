@@ -124,3 +124,25 @@ def test_datamodule_batches_and_disjoint_sessions(prepared):
     assert dm.has_test and not FusionDataModule([fs], [val]).has_test
     with pytest.raises(ConfigError, match="more than one"):
         FusionDataModule([fs], [val], [val])
+
+
+def test_camera_and_radar_dropout_blank_one_sensor_of_some_training_frames(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets)
+    n = len(FusionFrames([fs]))
+    blind_set = FusionFrames([fs], augment=True, seed=1, camera_dropout=0.5)
+    blind = [blind_set[k] for k in range(n)]
+    dark = [not it["image"].any() for it in blind]
+    assert 0 < sum(dark) < n  # some frames, not all
+    plain = FusionFrames([fs])
+    had_radar = [bool(plain[k]["radar_image"].any()) for k in range(n)]
+    assert [bool(it["radar_image"].any()) for it in blind] == had_radar  # the radar is left alone
+    assert all(len(it["boxes"]) == len(fs.boxes[k]) for k, it in enumerate(blind))
+    deaf_set = FusionFrames([fs], augment=True, seed=1, radar_dropout=0.5)
+    deaf = [deaf_set[k] for k in range(n)]
+    empty = [not it["radar_image"].any() for it in deaf]
+    assert sum(had_radar) > sum(not e for e in empty) > 0
+    assert all(len(it["radar_points"]) == len(it["radar_boxes"]) == 0 for it, e in zip(deaf, empty, strict=True) if e)
+    assert all(it["image"].any() for it in deaf)
+    with pytest.raises(ConfigError, match="camera_dropout"):
+        FusionFrames([fs], camera_dropout=1.0)
