@@ -42,7 +42,11 @@ def row_name(cfg: DictConfig) -> str:
 def collect(folder: Path) -> dict[str, list[dict[str, float]]]:
     """Table row (`row_name`) → the metrics of each of its jobs under ``folder``."""
     runs: dict[str, list[dict[str, float]]] = {}
-    for metrics_file in sorted(Path(folder).glob("*/metrics.json")):
+    def job_order(path: Path) -> tuple[int, str]:  # Hydra's job folders 0, 1, ..., 10 in number order
+        name = path.parent.name
+        return (int(name), name) if name.isdigit() else (1 << 30, name)
+
+    for metrics_file in sorted(Path(folder).glob("*/metrics.json"), key=job_order):
         cfg = OmegaConf.load(metrics_file.parent / "config.yaml")
         runs.setdefault(row_name(cfg), []).append(json.loads(metrics_file.read_text()))
     return runs
