@@ -10,12 +10,11 @@ defaults:
 job: radteach.tasks.teacher_synth.teacher_synth
 teacher_synth:
   # Rendered sessions for the detector and pose network. Normal light only: the teacher is not told
-  # about the dark. The shipped weights are indoor's: with ~8 CPU-minutes a network, a mix with the
-  # outdoor scenes (people 20-40 px tall) reached val AP50 0.44 / PCK 0.43 over the three scenes, indoor
-  # alone 0.999 / 0.93 (experiments/teacher.md); retrain with envs=[outdoor_near, outdoor_far] for outdoors.
+  # about the dark. The shipped default weights are indoor's; `+exp=teacher_synth_all` trains the same on
+  # indoor_normal, outdoor_near and outdoor_far (teacher=all_scenes, experiments/teacher.md).
   envs: [indoor_normal]
   first_seed: 1000           # training sessions use seeds first_seed ..; experiments use 0 .., evaluation 9000 ..
-  train_sessions_per_env: 23
+  train_sessions_per_env: 46 # seeds 1000-1045 (+ validation 1046); 23 gave AP50 0.922 / PCK 0.812 / activity 0.895
   val_sessions_per_env: 1
   # Extra, renderless sessions (truth only) for the activity network, which needs far more people;
   # the activity network works from normalised keypoints and floor motion, so all scenes help it.
