@@ -19,7 +19,8 @@ import numpy as np
 
 from radteach.camera.types import CameraTracks
 from radteach.eval.camera_truth import CameraTruth, interpolate_joints
-from radteach.eval.teacher_eval import box_iou, greedy_match
+from radteach.eval.teacher_eval import greedy_match
+from radteach.eval.teacher_metrics import box_iou
 from radteach.io.session import GroundTruth, Session
 from radteach.sim.skeleton import JOINT
 

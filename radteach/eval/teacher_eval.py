@@ -18,20 +18,8 @@ import numpy as np
 from radteach.camera.teacher import Teacher
 from radteach.camera.types import COCO17_EDGES, CameraTracks, Detections
 from radteach.eval.camera_truth import CameraTruth
-from radteach.eval.teacher_metrics import det_ap50, pose_pck
+from radteach.eval.teacher_metrics import box_iou, det_ap50, pose_pck
 from radteach.io.session import Session
-
-
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU ``[len(a), len(b)]`` of boxes x0, y0, x1, y1."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    lo = np.maximum(a[:, None, :2], b[None, :, :2])
-    hi = np.minimum(a[:, None, 2:], b[None, :, 2:])
-    inter = np.prod(np.clip(hi - lo, 0, None), axis=-1)
-    area_a = np.prod(a[:, 2:] - a[:, :2], axis=-1)
-    area_b = np.prod(b[:, 2:] - b[:, :2], axis=-1)
-    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)
 
 
 def greedy_match(iou: np.ndarray, threshold: float = 0.5) -> list[tuple[int, int]]:
