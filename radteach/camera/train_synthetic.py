@@ -78,7 +78,8 @@ class PoseTrainSettings:
 
     width, input_height, input_width, decoder_width, output_stride: `TinyPoseNet`'s. margin: box
     enlargement of the crops (stored in the weights' meta, used by `SyntheticPose`). sigma: target Gaussian (heatmap
-    cells). box_jitter: relative box noise in training. loss: ``kl`` or ``mse`` (`HeatmapPoseSystem`).
+    cells). box_jitter: relative box noise in training. hidden_weight: loss weight of keypoints hidden
+    behind someone (1 for visible ones). loss: ``kl`` or ``mse`` (`HeatmapPoseSystem`).
     rotate_deg, rotate_prob: rotation augmentation. lying_boost: lying people are drawn
     1 + lying_boost times as often.
     Others as `DetectorTrainSettings`.
@@ -92,6 +93,7 @@ class PoseTrainSettings:
     margin: float = 1.2
     sigma: float = 1.0
     box_jitter: float = 0.12
+    hidden_weight: float = 0.5
     epochs: int = 18
     batch_size: int = 32
     samples_per_epoch: int | None = 3000
@@ -272,6 +274,7 @@ def train_pose(
         sigma=s.sigma,
         augment=True,
         box_jitter=s.box_jitter,
+        hidden_weight=s.hidden_weight,
         seed=s.seed,
         frame_session=frame_session,
         paste_prob=s.paste_prob,
