@@ -3,8 +3,8 @@
 `Teacher(detector, pose, activity, settings).run(session)` returns `CameraTracks` (DESIGN.md's
 interface). The three models are any objects with the protocols of `camera.detect`, `camera.pose`
 and `camera.activity`, chosen by config and swappable one at a time. Frames are read one at a time
-and processed in batches; tracking runs frame by frame on the floor; activity is classified per
-track once the whole track is known (the teacher labels a recording offline, so its windows may be
+and processed in batches; tracking runs frame by frame on the floor; broken-off tracks are then
+joined (`radteach.camera.stitch`), and activity is classified per track once the whole track is known (the teacher labels a recording offline, so its windows may be
 centred on the frame they label).
 """
 
