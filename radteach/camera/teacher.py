@@ -4,8 +4,8 @@
 interface). The three models are any objects with the protocols of `camera.detect`, `camera.pose`
 and `camera.activity`, chosen by config and swappable one at a time. Frames are read one at a time
 and processed in batches; tracking runs frame by frame on the floor; broken-off tracks are then
-joined (`radteach.camera.stitch`), and activity is classified per track once the whole track is known (the teacher labels a recording offline, so its windows may be
-centred on the frame they label).
+joined (`radteach.camera.stitch`), and activity is classified per track once the whole track is
+known (the teacher labels a recording offline, so its windows may be centred on the frame they label).
 """
 
 from __future__ import annotations
