@@ -22,7 +22,8 @@ teacher_synth:
   kinematic_sessions_per_env: 20
   kinematic_seed_offset: 100       # their seeds: first_seed + offset * (env index + 1) ..
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
-  pose: {}                   # radteach.camera.train_synthetic.PoseTrainSettings
+  pose:                      # radteach.camera.train_synthetic.PoseTrainSettings
+    epochs: 30               # 18 gave PCK 0.816 / activity 0.904 on the evaluation seeds, 30 gives 0.843 / 0.909
   activity: {}               # radteach.camera.train_activity.ActivityTrainSettings
 sim:
   duration_s: 20.0

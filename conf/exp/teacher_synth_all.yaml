@@ -10,3 +10,5 @@ defaults:
 teacher_synth:
   envs: [indoor_normal, outdoor_near, outdoor_far]
   train_sessions_per_env: 12
+  pose:
+    epochs: 18               # the shipped teacher_all weights' schedule (teacher_synth's default is now 30)
