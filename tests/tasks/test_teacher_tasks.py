@@ -58,7 +58,7 @@ def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
             "sim.duration_s=2",
             "+teacher_synth.detector.epochs=1",
             "+teacher_synth.detector.samples_per_epoch=8",
-            "+teacher_synth.pose.epochs=1",
+            "++teacher_synth.pose.epochs=1",
             "+teacher_synth.pose.samples_per_epoch=16",
             "+teacher_synth.activity.epochs=1",
             "+teacher_synth.activity.epoch_windows=64",
