@@ -56,7 +56,7 @@ from torchvision.ops.feature_pyramid_network import FeaturePyramidNetwork, LastL
 from radteach.errors import ConfigError, DataFormatError
 from radteach.models.base import InputSpec
 from radteach.models.weights import require_file
-from radteach.models.yolox import SIZES, CSPDarknet
+from radteach.models.yolox import CSPDarknet, size_multipliers
 
 BACKBONES = ("cspdarknet", "mobilenet_v3")
 STRIDES = (8, 16, 32, 64)
@@ -219,18 +219,11 @@ class FasterRCNNDetector(nn.Module):
         bn_momentum: float = 0.1,
     ):
         super().__init__()
-        if size not in SIZES:
-            raise ConfigError(f"student.size is {size!r}, expected one of {', '.join(SIZES)}")
+        depth, width = size_multipliers(size, depth, width)
         if int(num_classes) < 1:
             raise ConfigError(f"student.num_classes is {num_classes}, expected >= 1")
         if backbone not in BACKBONES:
             raise ConfigError(f"student.backbone is {backbone!r}, expected one of {', '.join(BACKBONES)}")
-        d0, w0 = SIZES[size]
-        depth = float(depth if depth is not None else d0)
-        width = float(width if width is not None else w0)
-        for name, v in (("depth", depth), ("width", width)):
-            if not 0 < v <= 4:
-                raise ConfigError(f"student.{name} is {v}, expected a multiplier in (0, 4]")
         if not 0 < float(bn_momentum) <= 1:
             raise ConfigError(f"student.bn_momentum is {bn_momentum}, expected a number in (0, 1]")
         if radar and not (radar_proposals or radar_features):

@@ -47,6 +47,20 @@ SIZES: dict[str, tuple[float, float]] = {
 }
 """(depth, width) multipliers of YOLOX's sizes (the official exps), plus ``cpu``."""
 
+
+def size_multipliers(size: str, depth: float | None, width: float | None) -> tuple[float, float]:
+    """(depth, width) of YOLOX's ``size`` (`SIZES`), each replaced by ``depth`` / ``width`` when given;
+    ConfigError naming ``student.<field>`` for an unknown size or a multiplier outside (0, 4]."""
+    if size not in SIZES:
+        raise ConfigError(f"student.size is {size!r}, expected one of {', '.join(SIZES)}")
+    d0, w0 = SIZES[size]
+    depth, width = float(depth if depth is not None else d0), float(width if width is not None else w0)
+    for name, v in (("depth", depth), ("width", width)):
+        if not 0 < v <= 4:
+            raise ConfigError(f"student.{name} is {v}, expected a multiplier in (0, 4]")
+    return depth, width
+
+
 STRIDES = (8, 16, 32)
 RADAR_INPUTS = ("image", "learned")
 MAX_LOG_WH = math.log(4096.0 / 8.0)  # box size predictions are clamped below this before exp()
@@ -320,16 +334,11 @@ class YOLOX(nn.Module):
         radar_radius_px: int = 4,
     ):
         super().__init__()
-        if size not in SIZES:
-            raise ConfigError(f"student.size is {size!r}, expected one of {', '.join(SIZES)}")
+        depth, width = size_multipliers(size, depth, width)
         if int(num_classes) < 1:
             raise ConfigError(f"student.num_classes is {num_classes}, expected >= 1")
-        d0, w0 = SIZES[size]
-        depth = float(depth if depth is not None else d0)
-        width = float(width if width is not None else w0)
-        for name, v in (("depth", depth), ("width", width), ("radar_width", radar_width)):
-            if v is not None and not 0 < float(v) <= 4:
-                raise ConfigError(f"student.{name} is {v}, expected a multiplier in (0, 4]")
+        if radar_width is not None and not 0 < float(radar_width) <= 4:
+            raise ConfigError(f"student.radar_width is {radar_width}, expected a multiplier in (0, 4]")
         if radar_input not in RADAR_INPUTS:
             raise ConfigError(f"student.radar_input is {radar_input!r}, expected one of {', '.join(RADAR_INPUTS)}")
         self.num_classes = int(num_classes)

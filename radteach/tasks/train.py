@@ -32,21 +32,27 @@ def _scalar(value: Any) -> float:
     return float(value.item() if hasattr(value, "item") else value)
 
 
-def run_baselines(cfg: DictConfig, datamodule) -> dict[str, float]:
+def _baseline_options(cfg: DictConfig, name: str) -> dict:
+    node = cfg.get("baseline_options")
+    return (OmegaConf.to_container(node, resolve=True) if node is not None else {}).get(name, {})
+
+
+def run_baselines(cfg: DictConfig, datamodule) -> tuple[dict[str, float], dict[str, Any]]:
     """The baselines named in ``cfg.baselines`` (radteach.eval.baselines), on the same files and windows
-    as the student, with keyword options from ``cfg.baseline_options``."""
+    as the student, with keyword options from ``cfg.baseline_options``: their metrics, and each fitted
+    model by name."""
     from radteach.eval import baselines
 
-    node = cfg.get("baseline_options")
-    options = OmegaConf.to_container(node, resolve=True) if node is not None else {}
     metrics: dict[str, float] = {}
+    models: dict[str, Any] = {}
     for name in cfg.get("baselines") or []:
-        result = baselines.run(name, datamodule, seed=int(cfg.seed), **options.get(name, {}))
+        result = baselines.run(name, datamodule, seed=int(cfg.seed), **_baseline_options(cfg, name))
+        models[name] = result["model"]
         metrics[f"baseline/{name}/val_acc"] = result["val_acc"]
         if result.get("test_acc") is not None:
             metrics[f"baseline/{name}/test_acc"] = result["test_acc"]
         metrics[f"baseline/{name}/seconds"] = result["seconds"]
-    return metrics
+    return metrics, models
 
 
 def scheduler_from_config(cfg: DictConfig, datamodule, trainer_cfg: dict):
@@ -121,32 +127,25 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
     return {f"{prefix}{k}": v for k, v in metrics.items()}, system
 
 
-def ensemble_with_hgb(cfg: DictConfig, system, datamodule) -> dict[str, float]:
-    """`radteach.eval.ensemble` of the trained student and the gradient-boosting baseline (fitted here on
-    the same training windows), weight chosen on the validation windows."""
+def ensemble_with_hgb(system, datamodule, hgb) -> dict[str, float]:
+    """`radteach.eval.ensemble` of the trained student and the fitted gradient-boosting baseline ``hgb``,
+    weight chosen on the validation windows."""
     from radteach.data.radhar import RadharWindows, window_feature_matrix
-    from radteach.eval import baselines
+    from radteach.errors import DataFormatError
     from radteach.eval.ensemble import ensemble_metrics, window_probs
 
-    node = cfg.get("baseline_options")
-    options = (OmegaConf.to_container(node, resolve=True) if node is not None else {}).get("hgb", {})
-    hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **options)["model"]
-    student, other, labels = [], [], []
-    files = []
-    for recordings, loader in ((datamodule.val_recordings, datamodule.val_dataloader()),
-                               (datamodule.test_recordings, datamodule.test_dataloader())):  # fmt: skip
-        probs, y = window_probs(system.eval_model(), loader)
+    def probs(recordings, loader):
+        student, labels = window_probs(system.eval_model(), loader)
         windows = RadharWindows(recordings, length=datamodule.window, stride=datamodule.stride)
-        x, y_hgb = window_feature_matrix(windows)
-        if not np.array_equal(y, y_hgb):
-            from radteach.errors import DataFormatError
-
+        x, y = window_feature_matrix(windows)
+        if not np.array_equal(labels, y):
             raise DataFormatError("ensemble: the student's and the baseline's windows differ in order or number")
-        student.append(probs)
-        other.append(hgb.predict_proba(x))
-        labels.append(y)
         files = [str(windows.recordings[r].path) for r in windows.index[:, 0]]
-    return ensemble_metrics((student[0], student[1]), (other[0], other[1]), labels[0], labels[1], files)
+        return student, hgb.predict_proba(x), labels, files
+
+    val_student, val_hgb, val_labels, _ = probs(datamodule.val_recordings, datamodule.val_dataloader())
+    test_student, test_hgb, test_labels, files = probs(datamodule.test_recordings, datamodule.test_dataloader())
+    return ensemble_metrics((val_student, test_student), (val_hgb, test_hgb), val_labels, test_labels, files)
 
 
 def train_student(cfg: DictConfig) -> dict[str, float]:
@@ -154,9 +153,15 @@ def train_student(cfg: DictConfig) -> dict[str, float]:
     out = run_folder(cfg)
     datamodule = instantiate(cfg.data)
     metrics, system = fit_system(cfg, datamodule, out)
-    metrics.update(run_baselines(cfg, datamodule))
+    baseline_metrics, models = run_baselines(cfg, datamodule)
+    metrics.update(baseline_metrics)
     if cfg.get("ensemble") == "hgb" and getattr(datamodule, "test_recordings", None):
-        metrics.update(ensemble_with_hgb(cfg, system, datamodule))
+        from radteach.eval import baselines
+
+        hgb = models.get("hgb")
+        if hgb is None:  # not among the baselines: fitted for the ensemble alone
+            hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **_baseline_options(cfg, "hgb"))["model"]
+        metrics.update(ensemble_with_hgb(system, datamodule, hgb))
     return metrics
 
 
