@@ -81,7 +81,8 @@ class PoseTrainSettings:
     cells). box_jitter: relative box noise in training. hidden_weight: loss weight of keypoints hidden
     behind someone (1 for visible ones). loss: ``kl`` or ``mse`` (`HeatmapPoseSystem`).
     rotate_deg, rotate_prob: rotation augmentation. lying_boost: lying people are drawn
-    1 + lying_boost times as often.
+    1 + lying_boost times as often. bent_arm_boost: people with an arm bent at the
+    elbow (runners) are drawn 1 + bent_arm_boost times as often (`radteach.data.teacher_frames.has_bent_arm`).
     Others as `DetectorTrainSettings`.
     """
 
@@ -107,6 +108,7 @@ class PoseTrainSettings:
     rotate_deg: float = 20.0
     rotate_prob: float = 0.0
     lying_boost: float = 2.0
+    bent_arm_boost: float = 0.0
     precision: str = "auto"
     seed: int = 0
     progress: bool = False
@@ -284,7 +286,8 @@ def train_pose(
     )
     if len(data) == 0:
         raise ConfigError("train_pose: no person with enough visible keypoints in the training frames")
-    weights = data.sample_weights(s.lying_boost) if s.lying_boost > 0 else None
+    boost = s.lying_boost > 0 or s.bent_arm_boost > 0
+    weights = data.sample_weights(s.lying_boost, s.bent_arm_boost) if boost else None
     loader = _loader(data, s.batch_size, s.samples_per_epoch, s.seed, s.num_workers, weights)
     opt, sched = _optim(s.lr, s.weight_decay, s.epochs * len(loader))
     system = HeatmapPoseSystem(model, opt, sched, loss=s.loss)

@@ -242,6 +242,21 @@ def is_lying(boxes: np.ndarray) -> np.ndarray:
     return (boxes[:, 2] - boxes[:, 0]) > (boxes[:, 3] - boxes[:, 1])
 
 
+def has_bent_arm(keypoints: np.ndarray, straightness: float = 0.8) -> np.ndarray:
+    """bool [n]: people with an arm bent at the elbow (shoulder–wrist distance under ``straightness`` of the
+    arm's length), as a runner's are; keypoints [n, 17, 3] in px with COCO visibility (an arm counts only
+    when its three keypoints are in the image)."""
+    kp = np.asarray(keypoints, dtype=np.float64).reshape(-1, 17, 3)
+    bent = np.zeros(len(kp), dtype=bool)
+    for shoulder, elbow, wrist in ((5, 7, 9), (6, 8, 10)):
+        s, e, w = kp[:, shoulder], kp[:, elbow], kp[:, wrist]
+        length = np.linalg.norm(e[:, :2] - s[:, :2], axis=1) + np.linalg.norm(w[:, :2] - e[:, :2], axis=1)
+        reach = np.linalg.norm(w[:, :2] - s[:, :2], axis=1)
+        seen = (s[:, 2] > 0) & (e[:, 2] > 0) & (w[:, 2] > 0) & (length > 0)
+        bent |= seen & (reach < straightness * length)
+    return bent
+
+
 def _overlaps(box: np.ndarray, others: np.ndarray) -> np.ndarray:
     others = np.asarray(others).reshape(-1, 4)
     return (np.minimum(box[2], others[:, 2]) > np.maximum(box[0], others[:, 0])) & (
@@ -501,9 +516,11 @@ class PoseCrops(Dataset):
     def __len__(self) -> int:
         return len(self.rows)
 
-    def sample_weights(self, lying_boost: float = 2.0) -> np.ndarray:
-        """float64 [len]: lying people weigh 1 + lying_boost (for `EpochSampler`)."""
-        return 1.0 + lying_boost * is_lying(self.targets.box[self.rows])
+    def sample_weights(self, lying_boost: float = 2.0, bent_arm_boost: float = 0.0) -> np.ndarray:
+        """float64 [len]: lying people weigh 1 + lying_boost, people with a bent arm (`has_bent_arm`: rare in
+        walking-heavy renders) 1 + bent_arm_boost, both 1 + both (for `EpochSampler`)."""
+        t = self.targets
+        return 1.0 + lying_boost * is_lying(t.box[self.rows]) + bent_arm_boost * has_bent_arm(t.keypoints[self.rows])
 
     def __getitem__(self, key: int) -> dict[str, torch.Tensor]:
         epoch, i = divmod(int(key), len(self))

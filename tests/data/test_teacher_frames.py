@@ -15,6 +15,7 @@ from radteach.data.teacher_frames import (
     FrameTargets,
     PeoplePaster,
     PoseCrops,
+    has_bent_arm,
     stack_sessions,
 )
 from radteach.errors import DataFormatError
@@ -139,6 +140,23 @@ def test_epoch_sampler_draws_new_items_each_epoch():
     assert len(first) == len(second) == 4 == len(sampler)
     assert all(0 <= k < 10 for k in first) and all(10 <= k < 20 for k in second)
     assert len(set(first)) == 4
+
+
+def test_bent_arms_are_found_and_weighted_in_pose_sampling():
+    kp = np.zeros((4, 17, 3), np.float32)
+    kp[:, :, 2] = 2
+    for k in range(4):  # shoulders at y 50, both arms hanging straight down: elbow y 80, wrist y 110
+        kp[k, 5], kp[k, 7], kp[k, 9] = (90, 50, 2), (90, 80, 2), (90, 110, 2)
+        kp[k, 6], kp[k, 8], kp[k, 10] = (110, 50, 2), (110, 80, 2), (110, 110, 2)
+    kp[1, 9, :2] = (110, 80)  # left forearm forwards at a right angle: reach 42.4 of length 60 (0.71)
+    kp[2, 10, :2] = (116, 110)  # right arm slightly bent: reach 60.3 of 60.6 (> 0.8)
+    kp[3, 9, :2] = (110, 80)
+    kp[3, 9, 2] = 0  # the same bent arm with its wrist outside the image does not count
+    assert has_bent_arm(kp).tolist() == [False, True, False, False]
+    frames = np.zeros((1, 240, 320, 3), np.uint8)
+    box = np.tile(np.array([[80, 40, 130, 200]], np.float32), (4, 1))
+    crops = PoseCrops(frames, FrameTargets(np.zeros(4), box, kp, np.zeros(4, bool)))
+    assert crops.sample_weights(lying_boost=2.0, bent_arm_boost=3.0).tolist() == [1.0, 4.0, 1.0, 1.0]
 
 
 def test_pasted_people_bring_their_box_and_hide_what_they_cover():
