@@ -22,8 +22,12 @@ teacher_synth:
   kinematic_sessions_per_env: 20
   kinematic_seed_offset: 100       # their seeds: first_seed + offset * (env index + 1) ..
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
-  pose:                      # radteach.camera.train_synthetic.PoseTrainSettings
-    epochs: 30               # 18 gave PCK 0.816 / activity 0.904 on the evaluation seeds, 30 gives 0.843 / 0.909
+  pose:                      # radteach.camera.train_synthetic.PoseTrainSettings (experiments/teacher.md)
+    width: 32                # 24 before
+    decoder_width: 64        # 48 before
+    bent_arm_boost: 3.0      # runners' bent arms drawn 4x as often: activity 0.906 -> 0.922 (30 epochs)
+    epochs: 40               # 30: PCK 0.851, 40: 0.860 on the evaluation seeds
+    num_threads: 2
   activity: {}               # radteach.camera.train_activity.ActivityTrainSettings
 sim:
   duration_s: 20.0

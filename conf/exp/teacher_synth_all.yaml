@@ -10,5 +10,9 @@ defaults:
 teacher_synth:
   envs: [indoor_normal, outdoor_near, outdoor_far]
   train_sessions_per_env: 12
-  pose:
-    epochs: 18               # the shipped teacher_all weights' schedule (teacher_synth's default is now 30)
+  pose:                      # the shipped teacher_all weights' settings (teacher_synth's have moved on)
+    width: 24
+    decoder_width: 48
+    bent_arm_boost: 0.0
+    epochs: 18
+    num_threads: 1
