@@ -10,7 +10,7 @@ defaults:
   - /radar: default
   - /teacher: default
   - /label: default
-  - override /student: micro_doppler_cnn   # 0.80 vs pointnet_temporal 0.72 (experiments/paper_tables.md)
+  - override /student: point_tcn_track   # val 0.890 vs point_tcn 0.874, micro_doppler_cnn 0.833 (experiments/paper_tables.md)
   - override /data: null
   - _self_
 

@@ -21,6 +21,8 @@ Items (DESIGN.md's batch format, before collation):
   every window and epoch.
 - ``rd`` float32 [T, D, R]: the range-Doppler crops (zero Doppler at D // 2), normalised.
 - ``spec`` float32 [T·S, F]: the frames' micro-Doppler columns concatenated in time, normalised.
+- ``speed`` float32 [T]: the radar track's filtered ground speed, hypot(vx, vy) (m/s), per frame (the
+  tracker's, so a runner's pace survives a path across the line of sight that hides it from Doppler).
 - ``label`` int64 [], ``weight`` float32 [] (teacher confidence; 1 when not given),
   ``prob`` float32 [C] (teacher probabilities, rows scaled to sum to 1; only when given),
   ``meta`` dict: ``session``, ``track_id``, ``start_frame``, ``start_time`` (s), ``centre_time`` (s).
@@ -51,7 +53,7 @@ from torch.utils.data import DataLoader, Dataset
 from radteach.errors import ConfigError, DataFormatError
 from radteach.radar.track_frames import POINT_FEATURES, TrackFrames
 
-INPUTS = ("points", "rd", "spec")
+INPUTS = ("points", "rd", "spec", "speed")
 NORMS = ("standard", "sample", "none")
 STAT_KEYS = ("rd_mean", "rd_std", "spec_mean", "spec_std")
 
@@ -303,6 +305,9 @@ class LabeledWindows(Dataset):
             spec = sess.frames.spec[rows].astype(np.float32)
             spec = self._normalise(spec.reshape(-1, spec.shape[-1]), "spec")
             item["spec"] = torch.from_numpy(np.ascontiguousarray(spec, dtype=np.float32))
+        if "speed" in self.inputs:
+            speed = np.hypot(sess.frames.vx[rows], sess.frames.vy[rows]).astype(np.float32)
+            item["speed"] = torch.from_numpy(speed)
         item["label"] = torch.tensor(int(sess.labels[centre]), dtype=torch.int64)
         weight = float(sess.weights[centre]) if sess.weights is not None else 1.0
         item["weight"] = torch.tensor(weight, dtype=torch.float32)

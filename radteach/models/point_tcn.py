@@ -13,6 +13,9 @@ frames; its output is pooled over time (mean and max, optionally attention), and
 the window's summary (:func:`window_summary`: each frame statistic's mean, std, min and max over the
 window, the window centroid, and FFT magnitudes of the centroid height and mean velocity series), so
 the network starts from what the feature baseline knows and learns what the statistics miss.
+With ``track_speed`` it also reads ``speed`` ``[B, T]`` (the radar track's ground speed, m/s, from
+`radteach.data.labeled`) as one more frame statistic: the strongest single cue between walking and
+running when a person crosses the line of sight.
 """
 
 from __future__ import annotations
@@ -92,9 +95,10 @@ def frame_statistics(
 
 
 def window_summary(stats: torch.Tensor, centre: torch.Tensor, fft_bins: int = 8) -> torch.Tensor:
-    """float [B, 4·16 + 3 + 2·fft_bins]: mean, std, min and max over time of ``stats`` ``[B, T, 16]``,
-    the window centroid ``centre`` ``[B, 3]`` (m), and ``|rfft| / T`` bins 1..fft_bins of the
-    mean-removed centroid height (cz) and mean velocity series (bins beyond T's Nyquist are 0)."""
+    """float [B, 4·S + 3 + 2·fft_bins]: mean, std, min and max over time of ``stats`` ``[B, T, S]``
+    (S = 16, or 17 with the track speed), the window centroid ``centre`` ``[B, 3]`` (m), and ``|rfft| / T``
+    bins 1..fft_bins of the mean-removed centroid height (cz) and mean velocity series (bins beyond T's
+    Nyquist are 0)."""
     t = stats.shape[1]
     parts = [stats.mean(dim=1), stats.std(dim=1, unbiased=False), stats.amin(dim=1), stats.amax(dim=1), centre]
     for name in ("cz", "v_mean"):
@@ -130,7 +134,8 @@ class PointStatsTcn(nn.Module):
     (odd) kernel size in frames; point_encoder: add a PointNet branch (shared MLP on each point's offset
     from its frame centroid and from the window centroid, velocity and intensity; masked max and mean);
     summary: give the head :func:`window_summary`; attention: add attention pooling over time to mean
-    and max pooling; intensity_db: (mean, std) in dB used to standardise intensities.
+    and max pooling; intensity_db: (mean, std) in dB used to standardise intensities; track_speed: read
+    ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none).
     """
 
     def __init__(
@@ -146,16 +151,19 @@ class PointStatsTcn(nn.Module):
         attention: bool = False,
         fft_bins: int = 8,
         intensity_db: tuple[float, float] = (28.6, 3.5),
+        track_speed: bool = False,
     ):
         super().__init__()
         if in_features != 5:
             raise ValueError(f"in_features is {in_features}, expected 5 (x, y, z, velocity, intensity)")
         if kernel % 2 != 1 or kernel < 1:
             raise ValueError(f"kernel is {kernel}, expected an odd number >= 1")
-        self.input_spec = InputSpec({"points": (-1, -1, in_features), "mask": (-1, -1)})
+        self.track_speed = bool(track_speed)
+        shapes: dict[str, tuple[int, ...]] = {"points": (-1, -1, in_features), "mask": (-1, -1)}
+        self.input_spec = InputSpec({**shapes, "speed": (-1,)} if self.track_speed else shapes)
         self.intensity_db = (float(intensity_db[0]), float(intensity_db[1]))
         self.fft_bins, self.use_points, self.use_summary = int(fft_bins), bool(point_encoder), bool(summary)
-        n_stats = len(FRAME_STATS)
+        n_stats = len(FRAME_STATS) + int(self.track_speed)
         d = 2 * width
         self.stat_norm = nn.BatchNorm1d(n_stats)
         frame_in = n_stats
@@ -182,6 +190,8 @@ class PointStatsTcn(nn.Module):
         xyz = points[..., :3]
         centre = masked_mean(xyz.reshape(b, t * p, 3), mask.reshape(b, t * p))  # [B, 3]
         stats = frame_statistics(points, mask, centre, self.intensity_db)  # [B, T, 16]
+        if self.track_speed:
+            stats = torch.cat([stats, batch["speed"][..., None].to(stats.dtype)], dim=-1)
         parts = [self.stat_norm(stats.reshape(b * t, -1)).reshape(b, t, -1)]
         if self.use_points:
             i0, i1 = self.intensity_db

@@ -143,6 +143,19 @@ def test_collate_pads_points_across_the_batch():
     assert [m["track_id"] for m in batch["meta"]] == [1, 2]
 
 
+def test_speed_is_the_tracks_ground_speed_per_frame():
+    session = _session()
+    frames = session.frames
+    frames.vx = 0.1 * frames.frame.astype(np.float64)  # speed of row = hypot(0.1 f, 0.2) by hand
+    frames.vy = np.full(len(frames.frame), 0.2)
+    ds = LabeledWindows([session], window=3, stride=1, norm="none")
+    for i in range(len(ds)):
+        first = ds[i]["meta"]["start_frame"]
+        expected = [np.hypot(0.1 * f, 0.2) for f in range(first, first + 3)]
+        np.testing.assert_allclose(ds[i]["speed"].numpy(), expected, rtol=1e-6)
+    assert "speed" not in LabeledWindows([session], window=3, inputs=("spec",), norm="none")[0]
+
+
 def test_rd_and_spec_layout():
     ds = LabeledWindows([_session()], window=4, stride=1, norm="none")
     item = ds[0]

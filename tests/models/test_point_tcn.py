@@ -79,6 +79,7 @@ OPTIONS = [
     {"point_encoder": True, "attention": True},
     {"summary": False},
     {"depth": 1, "kernel": 3},
+    {"track_speed": True},
 ]
 
 
@@ -109,6 +110,16 @@ def test_without_the_summary_a_translation_changes_nothing():
     moved[..., :3] += torch.tensor([0.7, -1.5, 0.4])
     with torch.no_grad():
         torch.testing.assert_close(model(batch), model({**batch, "points": moved}), atol=1e-4, rtol=1e-4)
+
+
+def test_track_speed_is_read_only_when_asked_for():
+    torch.manual_seed(3)
+    with_speed = PointStatsTcn(num_classes=4, track_speed=True).eval()
+    assert with_speed.input_spec.shapes["speed"] == (-1,)
+    assert "speed" not in PointStatsTcn(num_classes=4).input_spec.shapes
+    batch = with_speed.input_spec.dummy_batch(3, free=(10, 8))
+    with torch.no_grad():
+        assert not torch.allclose(with_speed(batch), with_speed({**batch, "speed": batch["speed"] + 3.0}))
 
 
 def test_bad_options_are_refused():
