@@ -16,7 +16,8 @@ defaults:
 
 job: radteach.tasks.har_indoor.har_indoor
 sessions:
-  count: 20                  # simulated sessions (30 s, ~0.45 GB each); split 60/20/20 into train/val/test by session
+  count: 40                  # simulated sessions (30 s, ~0.45 GB each); split 60/20/20 into train/val/test by session
+                             # (radar on the same 8 test sessions: 0.802 / 0.861 / 0.876 / 0.890 from 6 / 12 / 18 / 24)
   first_seed: 0              # session k uses sim.seed = first_seed + k
   split: [0.6, 0.2, 0.2]
   train_env: null            # train/val sessions from this env instead (e.g. indoor_normal when env is dark)
