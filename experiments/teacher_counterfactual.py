@@ -2,8 +2,8 @@
 
 Runs the default teacher on simulated evaluation sessions, then re-classifies its own camera tracks with
 parts of their rows (keypoints, arms, legs, boxes, floor positions) replaced by the truth of the person
-each row matches (greedy IoU >= 0.5, as `evaluate-teacher` matches). Ground truth is read only here, to
-measure; the teacher never sees it.
+each row matches (`radteach.eval.teacher_eval.match_tracks`, as `evaluate-teacher` matches). Ground
+truth is read only here, to measure; the teacher never sees it.
 
     python experiments/teacher_counterfactual.py cache_dir=DIR 'seeds=[9000,9001]' [teacher.pose.weights=...]
 """
@@ -16,23 +16,12 @@ import numpy as np
 
 from radteach.config import compose
 from radteach.eval.camera_truth import camera_truth
-from radteach.eval.teacher_eval import greedy_match
-from radteach.eval.teacher_metrics import box_iou
+from radteach.eval.teacher_eval import match_tracks
 from radteach.io.session import load_ground_truth, load_session
 from radteach.tasks.common import build_teacher, simulated_sessions
 
 VISIBILITY_SCORE = np.array([0.05, 0.5, 0.95], np.float32)  # COCO visibility 0 / 1 / 2 as a pose score
 PARTS = {"arms": [5, 6, 7, 8, 9, 10], "legs": [11, 12, 13, 14, 15, 16], "keypoints": list(range(17))}
-
-
-def matched_rows(tracks, truth) -> np.ndarray:
-    """int64 [M, 2]: (truth row, track row) pairs, frame by frame."""
-    pairs = []
-    for frame in np.unique(truth.frame):
-        rows = np.flatnonzero((truth.frame == frame) & ~truth.ignore)
-        pred = np.flatnonzero(tracks.frame == frame)
-        pairs += [(rows[r], pred[c]) for r, c in greedy_match(box_iou(truth.box[rows], tracks.box[pred]))]
-    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
 def variants(tracks, truth, pairs) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -63,7 +52,7 @@ def main(overrides: list[str]) -> None:
         session = load_session(path)
         truth = camera_truth(session, load_ground_truth(session))
         tracks = teacher.run(session)
-        pairs = matched_rows(tracks, truth)
+        pairs = match_tracks(tracks, truth)
         for name, (kp, box, ground) in variants(tracks, truth, pairs).items():
             pred = np.zeros(len(tracks.t), dtype=np.int64)
             for track in np.unique(tracks.track_id):

@@ -96,17 +96,26 @@ def evaluate_session(
             res.examples.append(draw_frame(img, det, kp, truth.box[rows]))
 
     tracks = teacher.run(session, progress=progress, on_frame=hook, stop=stop)
+    counted = ~truth.ignore if stop is None else ~truth.ignore & (truth.frame < stop)
+    res.truth_people_frames += int(counted.sum())
+    for r, c in match_tracks(tracks, truth, stop):
+        res.act_true.append(int(truth.activity[r]))
+        res.act_pred.append(int(tracks.activity[c]))
+        res.ground_error_m.append(float(np.linalg.norm(tracks.ground[c] - truth.ground[r])))
+    return res, tracks
+
+
+def match_tracks(tracks: CameraTracks, truth: CameraTruth, stop: int | None = None) -> np.ndarray:
+    """int64 [M, 2]: (truth row, track row) pairs, frame by frame (`greedy_match` at IoU 0.5) over the
+    truth's non-ignored people in frames ``< stop`` (all by default)."""
+    pairs = []
     frames = np.unique(truth.frame if stop is None else truth.frame[truth.frame < stop])
     for frame in frames:
         rows = truth.rows_of_frame(frame)
         rows = rows[~truth.ignore[rows]]
-        res.truth_people_frames += len(rows)
         pred = np.flatnonzero(tracks.frame == frame)
-        for r, c in greedy_match(box_iou(truth.box[rows], tracks.box[pred])):
-            res.act_true.append(int(truth.activity[rows[r]]))
-            res.act_pred.append(int(tracks.activity[pred[c]]))
-            res.ground_error_m.append(float(np.linalg.norm(tracks.ground[pred[c]] - truth.ground[rows[r]])))
-    return res, tracks
+        pairs += [(rows[r], pred[c]) for r, c in greedy_match(box_iou(truth.box[rows], tracks.box[pred]))]
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
 def summarise(results: list[SessionResult], num_classes: int) -> tuple[dict[str, float], np.ndarray]:
