@@ -1,7 +1,13 @@
 # point_tcn for camera-labelled radar tracks: the track's ground speed is one more frame statistic.
 # Inputs: points / mask and speed (radteach.data.labeled); RadHAR windows have no speed, use point_tcn there.
-defaults:
-  - point_tcn
-  - _self_
-
+_target_: radteach.models.point_tcn.PointStatsTcn
+width: 32                    # temporal channels: 2 x width
+depth: 3                     # residual blocks, dilations 1, 2, 4
+kernel: 5                    # frames
+dropout: 0.2
+point_encoder: true          # PointNet branch beside the statistics
+summary: true                # window statistics and FFT magnitudes beside the pooled TCN output
+attention: false
+fft_bins: 8
+intensity_db: [28.6, 3.5]    # (mean, std) used to standardise the SNR column (dB)
 track_speed: true
