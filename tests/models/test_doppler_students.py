@@ -34,15 +34,18 @@ def test_other_sizes_and_in_features(make):
         assert logits.shape == (2, 3) and torch.isfinite(logits).all()
 
 
-@pytest.mark.parametrize("key, model", [("rd", RangeDopplerCnn(3, width=4)), ("spec", MicroDopplerCnn(3, width=4))])
-def test_mirrored_doppler_changes_the_output(key, model):
-    torch.manual_seed(0)
-    model.eval()
+@pytest.mark.parametrize(
+    "key, make", [("rd", lambda: RangeDopplerCnn(3, width=4)), ("spec", lambda: MicroDopplerCnn(3, width=4))]
+)
+def test_mirrored_doppler_changes_the_output(key, make):
+    torch.manual_seed(0)  # before building: the weights must not depend on the tests collected earlier
+    model = make().eval()
     batch = model.input_spec.dummy_batch(2, free=(6,))
     x = torch.zeros_like(batch[key])
     axis = 2  # [B, T, D, R] and [B, L, F]: the Doppler axis
     x.narrow(axis, 40, 10).fill_(3.0)  # energy at positive velocities only
     with torch.no_grad():
-        a = model({key: x})
-        b = model({key: x.flip(axis)})
-    assert not torch.allclose(a, b, atol=1e-4)
+        a = model.embed({key: x})
+        b = model.embed({key: x.flip(axis)})
+    # The window features (not the untrained head's near-constant logits) must tell the two signs apart.
+    assert (a - b).abs().max() > 0.01 * a.abs().max()
