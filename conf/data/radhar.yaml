@@ -12,3 +12,9 @@ num_workers: 0
 seed: ${seed}
 limit_files: null            # files per activity and root (smoke runs)
 cache_dir: null              # parsed-file cache; null: $RADTEACH_CACHE or ~/.cache/radteach
+augment:                     # training windows only (validation / test never); 0 turns a part off
+  time_shift: 0              # frames: each window's start moves by up to this, clipped to the recording
+  rotate_deg: 0.0            # x, y rotated about the vertical through the radar by up to this (degrees)
+  scale: 0.0                 # x, y, z scaled about the window centroid by 1 +- this
+  jitter_m: 0.0              # Gaussian noise on x, y, z per point (m)
+  point_drop: 0.0            # probability of dropping each point

@@ -3,11 +3,15 @@
 `RadharDataModule`: the RadHAR training root (split into train / validation BY FILE, stratified by
 activity, so neighbouring windows never straddle the split) and a separate test root, evaluated once.
 The two roots are separate settings; the test root is never looked for under the training root.
+Augmentation (``augment``, :class:`radteach.data.radhar.Augment`) applies to the training windows only;
+validation and test windows are always the regular, unchanged ones.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import lightning as L
 from torch.utils.data import DataLoader
@@ -19,7 +23,9 @@ class RadharDataModule(L.LightningDataModule):
     """train_root / test_root: ``<root>/<activity>/*.txt`` folders; input: ``points`` or ``voxels``;
     window / stride: frames per window and between windows (the authors' 60 / 10); max_points: points
     kept per frame; val_fraction: share of training FILES held out; limit_files: keep only this many
-    files per activity and root (smoke runs); cache_dir: parsed-file cache."""
+    files per activity and root (smoke runs); cache_dir: parsed-file cache; augment: training-only
+    augmentation, a mapping of :class:`radteach.data.radhar.Augment`'s fields (``time_shift``,
+    ``rotate_deg``, ``scale``, ``jitter_m``, ``point_drop``; None or all 0: off)."""
 
     num_features = 5
 
@@ -37,6 +43,7 @@ class RadharDataModule(L.LightningDataModule):
         seed: int = 0,
         limit_files: int | None = None,
         cache_dir: str | None = None,
+        augment: Mapping[str, Any] | None = None,
     ):
         super().__init__()
         if not train_root:
@@ -50,6 +57,9 @@ class RadharDataModule(L.LightningDataModule):
         self.input, self.window, self.stride, self.max_points = input, window, stride, max_points
         self.val_fraction, self.batch_size, self.num_workers, self.seed = val_fraction, batch_size, num_workers, seed
         self.limit_files, self.cache_dir = limit_files, cache_dir
+        from radteach.data.radhar import Augment
+
+        self.augment = Augment.from_config(augment)  # checked here, before any file is read
         self.train_recordings = self.val_recordings = self.test_recordings = None
 
     @property
@@ -75,11 +85,11 @@ class RadharDataModule(L.LightningDataModule):
             recordings = kept
         return recordings
 
-    def _dataset(self, recordings: list):
+    def _dataset(self, recordings: list, train: bool = False):
         from radteach.data.radhar import RadharWindows
 
         return RadharWindows(recordings, mode=self.input, length=self.window, stride=self.stride,
-                             max_points=self.max_points)
+                             max_points=self.max_points, augment=self.augment if train else None)
 
     def setup(self, stage: str | None = None) -> None:
         from radteach.data.radhar import split_by_file
@@ -94,20 +104,21 @@ class RadharDataModule(L.LightningDataModule):
                 raise ConfigError("data.test_root is missing, expected the RadHAR test folder")
             self.test_recordings = self._load(self.test_root)
 
-    def _loader(self, recordings: list, shuffle: bool) -> DataLoader:
+    def _loader(self, recordings: list, train: bool) -> DataLoader:
+        """Training: shuffled and augmented; validation and test: in order, never augmented."""
         from radteach.data.radhar import collate_windows
 
-        return DataLoader(self._dataset(recordings), batch_size=self.batch_size, shuffle=shuffle,
+        return DataLoader(self._dataset(recordings, train=train), batch_size=self.batch_size, shuffle=train,
                           num_workers=self.num_workers, collate_fn=collate_windows,
                           persistent_workers=self.num_workers > 0)
 
     def train_dataloader(self) -> DataLoader:
-        return self._loader(self.train_recordings, shuffle=True)
+        return self._loader(self.train_recordings, train=True)
 
     def val_dataloader(self) -> DataLoader:
-        return self._loader(self.val_recordings, shuffle=False)
+        return self._loader(self.val_recordings, train=False)
 
     def test_dataloader(self) -> DataLoader:
-        return self._loader(self.test_recordings, shuffle=False)
+        return self._loader(self.test_recordings, train=False)
 
 

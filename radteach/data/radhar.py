@@ -8,11 +8,22 @@ is a batch item in the DESIGN batch format: ``mode="points"`` gives ``points`` [
 
 The authors held out 20 % of the *windows* for validation, which puts overlapping windows of one
 file on both sides; :func:`split_by_file` holds out whole files instead.
+
+Training augmentation (:class:`Augment`, ``RadharWindows(augment=...)``; off by default, and the data
+module gives it to the training windows only): RadHAR has few subjects and one radar placement, so a
+training window is varied in ways the activity does not depend on: its start frame (jittered by up to
+``time_shift`` frames, clipped to the recording), a rotation of x, y about the vertical axis through
+the radar (a person at another azimuth: the range, hence the radial velocity, is unchanged), a scale of
+x, y, z about the window's centroid (a taller or shorter person), Gaussian jitter of x, y, z per point,
+and random point dropout. Velocity and intensity are never changed. Its random numbers come from
+torch's generator, so ``seed_everything(..., workers=True)`` makes augmented runs repeat.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 import torch
@@ -23,6 +34,114 @@ from radteach.errors import ConfigError
 from radteach.io.radhar import ACTIVITIES, COLUMNS, Recording
 
 MODES = ("points", "voxels")
+
+
+@dataclass(frozen=True)
+class Augment:
+    """Training-only augmentation of RadHAR windows; every field 0 (the default) turns its part off.
+
+    Fields:
+        time_shift: the window's start frame moves by a uniform integer in ``[-time_shift, time_shift]``
+            frames, clipped so the window stays inside the recording's usable frames (the stride's half,
+            5 of 10, reaches every start between two regular windows).
+        rotate_deg: x, y (radteach axes: x right, y forward) rotate about the vertical axis through the
+            radar by a uniform angle in ``[-rotate_deg, rotate_deg]`` degrees, one angle per window: the
+            person stands at another azimuth, at the same range, so the radial velocity still fits.
+        scale: x, y, z of the real points scale about the window's centroid by a factor uniform in
+            ``[1 - scale, 1 + scale]``, one per window (a taller or shorter person).
+        jitter_m: Gaussian noise of this standard deviation (m) added to x, y, z of every real point.
+        point_drop: each real point is dropped with this probability (its slot becomes padding; the
+            points left keep their order and move to the front of the frame).
+
+    Velocity (column 3) and intensity (column 4) are never changed; padding stays zeros with mask False.
+    """
+
+    time_shift: int = 0
+    rotate_deg: float = 0.0
+    scale: float = 0.0
+    jitter_m: float = 0.0
+    point_drop: float = 0.0
+
+    def __post_init__(self) -> None:
+        checks = (("time_shift", 0, None, "an integer >= 0"), ("rotate_deg", 0.0, 180.0, "a number in [0, 180]"),
+                  ("scale", 0.0, 0.5, "a number in [0, 0.5]"), ("jitter_m", 0.0, 1.0, "a number in [0, 1] (m)"),
+                  ("point_drop", 0.0, 0.9, "a number in [0, 0.9]"))
+        for name, least, most, expected in checks:
+            value = getattr(self, name)
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+            ok = ok and value >= least and (most is None or value <= most)
+            if name == "time_shift":
+                ok = ok and int(value) == value
+            if not ok:
+                raise ConfigError(f"data.augment.{name}: found {value!r}, expected {expected}")
+
+    @property
+    def active(self) -> bool:
+        """Whether any part is on."""
+        return any(getattr(self, f.name) for f in fields(self))
+
+    @classmethod
+    def from_config(cls, options: Augment | Mapping[str, Any] | None) -> Augment:
+        """An :class:`Augment` from a mapping of its fields (Hydra's ``data.augment``), None (off) or
+        itself; an unknown key is a ConfigError."""
+        if options is None:
+            return cls()
+        if isinstance(options, Augment):
+            return options
+        if not isinstance(options, Mapping):
+            raise ConfigError(f"data.augment: found {options!r}, expected a mapping of {', '.join(cls.names())}")
+        unknown = sorted(set(options) - set(cls.names()))
+        if unknown:
+            raise ConfigError(f"data.augment: found key '{unknown[0]}', expected some of {', '.join(cls.names())}")
+        return cls(**{str(k): v for k, v in options.items()})
+
+    @classmethod
+    def names(cls) -> list[str]:
+        """The field names, in order."""
+        return [f.name for f in fields(cls)]
+
+    def as_dict(self) -> dict[str, float]:
+        """The fields as a plain dict."""
+        return asdict(self)
+
+
+def shifted_start(start: int, num_frames: int, length: int, time_shift: int, rng: np.random.Generator,
+                  unused_tail: int = 1) -> int:
+    """``start`` moved by a uniform integer in ``[-time_shift, time_shift]``, clipped to
+    ``[0, num_frames - unused_tail - length]`` (the window stays among the frames windows may use)."""
+    if time_shift <= 0:
+        return int(start)
+    last = int(num_frames) - int(unused_tail) - int(length)
+    moved = int(start) + int(rng.integers(-time_shift, time_shift + 1))
+    return int(min(max(moved, 0), max(last, 0)))
+
+
+def augment_points(points: np.ndarray, mask: np.ndarray, aug: Augment, rng: np.random.Generator
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(points float32 [T, P, C], mask bool [T, P]) of one window after :class:`Augment`'s rotation,
+    scale, jitter and dropout (in that order; the time shift is the caller's). Inputs are not changed;
+    padding comes out as zeros with mask False, columns 3 and later are copied untouched."""
+    out = np.array(points, dtype=np.float32, copy=True)
+    mask = np.array(mask, dtype=bool, copy=True)
+    xyz = out[..., :3].astype(np.float64)
+    if aug.rotate_deg:
+        theta = np.deg2rad(rng.uniform(-aug.rotate_deg, aug.rotate_deg))
+        c, sn = np.cos(theta), np.sin(theta)
+        x, y = xyz[..., 0].copy(), xyz[..., 1].copy()
+        xyz[..., 0], xyz[..., 1] = c * x - sn * y, sn * x + c * y
+    if aug.scale and mask.any():
+        centre = xyz[mask].mean(axis=0)
+        xyz = centre + (xyz - centre) * rng.uniform(1.0 - aug.scale, 1.0 + aug.scale)
+    if aug.jitter_m:
+        xyz = xyz + rng.normal(0.0, aug.jitter_m, size=xyz.shape)
+    out[..., :3] = xyz
+    if aug.point_drop:
+        mask &= rng.random(mask.shape) >= aug.point_drop
+        order = np.argsort(~mask, axis=1, kind="stable")  # kept points first, in their order
+        out = np.take_along_axis(out, order[..., None], axis=1)
+        mask = np.take_along_axis(mask, order, axis=1)
+    out *= mask[..., None]
+    return out, mask
 
 
 def window_starts(num_frames: int, length: int = 60, stride: int = 10, unused_tail: int = 1) -> np.ndarray:
@@ -81,13 +200,20 @@ class RadharWindows(Dataset):
         ``meta`` dict: ``file``, ``activity``, ``start_frame``, ``start_time`` (s), ``recording`` (index
         into ``recordings``).
 
+    ``augment`` (:class:`Augment` or a mapping of its fields; None: off) varies every item it gives:
+    for training windows only. With it off, items are exactly the windows of :attr:`index` and torch's
+    generator is not drawn from; with it on, each item draws one seed from torch's generator. The
+    time shift moves ``meta['start_frame']`` / ``start_time`` with the window; the label is the file's.
+    In voxels mode only the time shift applies (the grids are built from the raw points).
+
     Attributes:
-        index: int64 [W, 2]: (recording index, start frame) of every window.
+        index: int64 [W, 2]: (recording index, regular start frame) of every window.
     """
 
     def __init__(self, recordings: Sequence[Recording], mode: str = "points", length: int = 60, stride: int = 10,
                  max_points: int = 64, unused_tail: int = 1, binning: str = "authors",
-                 voxel_shape: tuple[int, int, int] = VOXEL_SHAPE) -> None:
+                 voxel_shape: tuple[int, int, int] = VOXEL_SHAPE,
+                 augment: Augment | Mapping[str, Any] | None = None) -> None:
         if mode not in MODES:
             raise ConfigError(f"mode: found '{mode}', expected one of {', '.join(MODES)}")
         if binning not in BINNINGS:
@@ -98,6 +224,7 @@ class RadharWindows(Dataset):
         self.mode, self.length, self.stride = mode, int(length), int(stride)
         self.max_points, self.unused_tail = int(max_points), int(unused_tail)
         self.binning, self.voxel_shape = binning, tuple(voxel_shape)
+        self.augment = Augment.from_config(augment)
         rows = [np.empty((0, 2), dtype=np.int64)]
         for r, rec in enumerate(self.recordings):
             starts = window_starts(rec.num_frames, self.length, self.stride, self.unused_tail)
@@ -113,9 +240,11 @@ class RadharWindows(Dataset):
         per_rec = np.array([rec.label for rec in self.recordings], dtype=np.int64)
         return per_rec[self.index[:, 0]] if len(self.index) else np.empty(0, dtype=np.int64)
 
-    def window(self, i: int) -> tuple[Recording, np.ndarray, np.ndarray]:
-        """(recording, points float32 [n, 5], offsets int64 [T + 1] into those points) of window ``i``."""
-        r, start = (int(v) for v in self.index[i])
+    def window(self, i: int, start: int | None = None) -> tuple[Recording, np.ndarray, np.ndarray]:
+        """(recording, points float32 [n, 5], offsets int64 [T + 1] into those points) of window ``i``
+        (from frame ``start`` of its recording instead of the regular start when given)."""
+        r, regular = (int(v) for v in self.index[i])
+        start = regular if start is None else int(start)
         rec = self.recordings[r]
         offs = rec.frame_offsets[start:start + self.length + 1]
         return rec, rec.points[offs[0]:offs[-1]], offs - offs[0]
@@ -124,10 +253,17 @@ class RadharWindows(Dataset):
         if not -len(self) <= i < len(self):
             raise IndexError(f"window {i} of {len(self)}")
         r, start = (int(v) for v in self.index[i])
-        rec, pts, offs = self.window(i)
+        rng = None
+        if self.augment.active:
+            rng = np.random.default_rng(int(torch.randint(0, 2**62, ()).item()))
+            start = shifted_start(start, self.recordings[r].num_frames, self.length, self.augment.time_shift, rng,
+                                  self.unused_tail)
+        rec, pts, offs = self.window(i, start)
         item: dict = {}
         if self.mode == "points":
             p, m = select_points(pts, offs, self.max_points)
+            if rng is not None:
+                p, m = augment_points(p, m, self.augment, rng)
             item["points"], item["mask"] = torch.from_numpy(p), torch.from_numpy(m)
         else:
             item["voxels"] = torch.from_numpy(voxelize_frames(pts, offs, self.voxel_shape, self.binning))
