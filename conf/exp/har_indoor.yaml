@@ -32,8 +32,10 @@ radar:
     measurement_noise: 0.25
     max_misses: 20           # 1 s at 20 Hz: keep a person's track through short dropouts
 windows:
-  window: 20                 # radar frames per sample (1 s at 20 Hz)
+  window: 20                 # radar frames per sample (1 s at 20 Hz); its centre row's label is the sample's
   stride: 5
+  context: 5                 # the student also sees 5 frames before and after (T = 30); the samples stay the same
+                             # (validation 0.877 / 0.878 for 2 seeds vs 0.862-0.873 for 3 seeds without; paper_tables.md)
   max_points: 32
   batch_size: 64
 system:

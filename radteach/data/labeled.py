@@ -11,6 +11,12 @@ later of the two middle rows); windows whose centre row is unlabeled are skipped
 ``require_majority`` also windows whose centre label is held by no more than half of their rows.
 ``weight`` and ``prob`` are the centre row's.
 
+Context: with ``context`` = c > 0 an item also carries the c rows before and the c rows after its
+window (T = window + 2c), so the network sees what led to and followed the labeled moment (a fall
+before a person lies still) while the windows, their labels and so the test population stay those
+of ``window``. Where the run ends sooner, the edge row is repeated with its points masked out (an
+empty frame, as when the track coasts).
+
 Items (DESIGN.md's batch format, before collation):
 
 - ``points`` float32 [T, P, 5] (columns `POINT_FEATURES`: dx, dy (m, world, relative to the track),
@@ -158,7 +164,7 @@ class LabeledWindows(Dataset):
     window and between window starts; max_points: points kept per frame; inputs: which of ``points``,
     ``rd``, ``spec`` items carry; norm / stats: the dB maps' normalisation; require_majority: keep only
     windows whose centre label holds a strict majority of their rows; augment, rotate_rad, jitter_m,
-    time_shift: training augmentation; seed: the point subsampling.
+    time_shift: training augmentation; seed: the point subsampling; context: extra rows each side.
 
     Attributes: ``index`` int64 [W, 4]: (session, run, first position in the run, run length) per window;
     ``labels`` int64 [W].
@@ -179,8 +185,10 @@ class LabeledWindows(Dataset):
         jitter_m: float = 0.02,
         time_shift: int = 1,
         seed: int = 0,
+        context: int = 0,
     ) -> None:
         self.window = _check_int("window", window, 1)
+        self.context = _check_int("context", context, 0)
         self.stride = _check_int("stride", stride, 1)
         self.max_points = _check_int("max_points", max_points, 1)
         self.time_shift = _check_int("time_shift", time_shift, 0)
@@ -237,6 +245,14 @@ class LabeledWindows(Dataset):
         p = min(max(p + shift, 0), n - self.window)
         return self.runs[s][r][p : p + self.window]
 
+    def context_rows(self, i: int, shift: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """(rows int64 [window + 2·context], inside bool): window ``i``'s rows (moved by ``shift``) with
+        ``context`` rows each side; positions past the run's ends repeat its edge row, inside False."""
+        s, r, p, n = (int(v) for v in self.index[i])
+        p = min(max(p + shift, 0), n - self.window)
+        pos = np.arange(p - self.context, p + self.window + self.context)
+        return self.runs[s][r][np.clip(pos, 0, n - 1)], (pos >= 0) & (pos < n)
+
     def measure_stats(self) -> dict[str, float]:
         """Mean and standard deviation (dB) of the ``rd`` and ``spec`` values of all rows of the sessions."""
         out: dict[str, float] = {}
@@ -259,13 +275,17 @@ class LabeledWindows(Dataset):
             return (a - a.mean()) / max(float(a.std()), 1e-6)
         return a
 
-    def _points(self, s: int, rows: np.ndarray, rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+    def _points(
+        self, s: int, rows: np.ndarray, inside: np.ndarray, rng: np.random.Generator | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         frames = self.sessions[s].frames
-        counts = np.minimum(frames.num_points[rows], self.max_points)
+        counts = np.minimum(frames.num_points[rows], self.max_points) * inside
         p = max(1, int(counts.max()) if len(counts) else 1)
         out = np.zeros((len(rows), p, len(POINT_FEATURES)), dtype=np.float32)
         mask = np.zeros((len(rows), p), dtype=bool)
         for t, row in enumerate(rows):
+            if not inside[t]:
+                continue  # past the run's end: an empty frame
             pts = frames.points_of(int(row))
             if len(pts) > self.max_points:
                 keep = np.random.default_rng([self.seed, s, int(row)]).choice(len(pts), self.max_points, replace=False)
@@ -292,11 +312,11 @@ class LabeledWindows(Dataset):
         if self.augment:
             rng = np.random.default_rng(int(torch.randint(0, 2**62, ()).item()))
             shift = int(rng.integers(-self.time_shift, self.time_shift + 1)) if self.time_shift else 0
-        rows = self.rows(i, shift)
+        rows, inside = self.context_rows(i, shift)
         centre = self.rows(i)[self.window // 2]  # the label's row, before any time shift
         item: dict[str, Any] = {}
         if "points" in self.inputs:
-            p, m = self._points(s, rows, rng)
+            p, m = self._points(s, rows, inside, rng)
             item["points"], item["mask"] = torch.from_numpy(p), torch.from_numpy(m)
         if "rd" in self.inputs:
             rd = self._normalise(sess.frames.rd[rows].astype(np.float32), "rd")
@@ -319,7 +339,7 @@ class LabeledWindows(Dataset):
             else:
                 prob = prob / total
             item["prob"] = torch.from_numpy(prob)
-        first = int(rows[0])
+        first = int(self.rows(i, shift)[0])
         item["meta"] = {
             "session": sess.session,
             "track_id": int(sess.frames.track_id[first]),
@@ -358,7 +378,7 @@ class LabeledDataModule(L.LightningDataModule):
     a session name on two sides is refused).
 
     class_names: the ordered activity classes (labels index them); window, stride, max_points, inputs,
-    norm, require_majority, seed: as `LabeledWindows`; stats: the ``standard`` normalisation's
+    norm, require_majority, seed, context: as `LabeledWindows`; stats: the ``standard`` normalisation's
     constants (None: measured on the training sessions, then used for all three splits); augment:
     augment the training windows (``rotate_rad``, ``jitter_m``, ``time_shift``); batch_size,
     num_workers: the loaders'. The training loader drops its last partial batch when there is more
@@ -390,6 +410,7 @@ class LabeledDataModule(L.LightningDataModule):
         batch_size: int = 64,
         num_workers: int = 0,
         seed: int = 0,
+        context: int = 0,
     ) -> None:
         super().__init__()
         if not class_names:
@@ -432,6 +453,7 @@ class LabeledDataModule(L.LightningDataModule):
             norm=norm,
             require_majority=require_majority,
             seed=seed,
+            context=context,
         )
         self.augment_options = dict(augment=augment, rotate_rad=rotate_rad, jitter_m=jitter_m, time_shift=time_shift)
         self.stats = dict(stats) if stats is not None else None

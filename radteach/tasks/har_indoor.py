@@ -87,6 +87,7 @@ def _datamodule(cfg: DictConfig, train, val, test, classes):
         max_points=int(w.max_points),
         batch_size=int(w.batch_size),
         seed=int(cfg.seed),
+        context=int(w.get("context") or 0),
     )
 
 

@@ -61,6 +61,28 @@ def test_a_run_shorter_than_the_window_gives_nothing():
     assert sorted(_window_codes(ds)) == [(2, 2), (2, 3)]  # track 1's runs have 6 and 5 frames
 
 
+def test_context_adds_rows_each_side_and_keeps_the_windows_and_labels():
+    def labels_of(track, frame):
+        return frame % 3
+
+    plain = LabeledWindows([_session(labels_of)], window=3, stride=1, norm="none")
+    ds = LabeledWindows([_session(labels_of)], window=3, stride=1, norm="none", context=2)
+    np.testing.assert_array_equal(ds.index, plain.index)  # the same windows: the same test population
+    np.testing.assert_array_equal(ds.labels, plain.labels)
+    by_start = {(ds[i]["meta"]["track_id"], ds[i]["meta"]["start_frame"]): ds[i] for i in range(len(ds))}
+    # Track 2 runs over frames 2-9; its window at frames 5-7 sees frames 3-9, all inside the run.
+    item = by_start[(2, 5)]
+    np.testing.assert_array_equal(item["rd"][:, 0, 0].numpy(), [203, 204, 205, 206, 207, 208, 209])
+    assert item["mask"].all(axis=1).all() and int(item["label"]) == 6 % 3
+    # Its window at frames 2-4 starts the run: two frames before it repeat frame 2, with no points.
+    item = by_start[(2, 2)]
+    np.testing.assert_array_equal(item["rd"][:, 0, 0].numpy(), [202, 202, 202, 203, 204, 205, 206])
+    np.testing.assert_array_equal(item["mask"].any(axis=1).numpy(), [False, False, True, True, True, True, True])
+    assert (item["points"][:2] == 0).all() and int(item["label"]) == 3 % 3
+    with pytest.raises(ConfigError, match="context"):
+        LabeledWindows([_session()], window=3, context=-1)
+
+
 def test_label_is_the_centre_rows_and_unlabeled_centres_are_skipped():
     # Track 1 labelled frame % 3, except frame 4 (unlabeled); track 2 all class 2.
     def labels_of(track, frame):
