@@ -241,15 +241,18 @@ class LabeledWindows(Dataset):
 
     def rows(self, i: int, shift: int = 0) -> np.ndarray:
         """int64 [T]: the TrackFrames rows of window ``i`` (moved by ``shift`` rows, clipped to its run)."""
-        s, r, p, n = (int(v) for v in self.index[i])
-        p = min(max(p + shift, 0), n - self.window)
+        s, r, p, n = self._start(i, shift)
         return self.runs[s][r][p : p + self.window]
+
+    def _start(self, i: int, shift: int) -> tuple[int, int, int, int]:
+        """(session, run, first position, run length) of window ``i`` moved by ``shift``, clipped to its run."""
+        s, r, p, n = (int(v) for v in self.index[i])
+        return s, r, min(max(p + shift, 0), n - self.window), n
 
     def context_rows(self, i: int, shift: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(rows int64 [window + 2·context], inside bool): window ``i``'s rows (moved by ``shift``) with
         ``context`` rows each side; positions past the run's ends repeat its edge row, inside False."""
-        s, r, p, n = (int(v) for v in self.index[i])
-        p = min(max(p + shift, 0), n - self.window)
+        s, r, p, n = self._start(i, shift)
         pos = np.arange(p - self.context, p + self.window + self.context)
         return self.runs[s][r][np.clip(pos, 0, n - 1)], (pos >= 0) & (pos < n)
 
