@@ -9,6 +9,7 @@
 defaults:
   - /sim: default
   - /radar: default
+  - /teacher: all_scenes     # used only with fusion_det.labels=teacher (it knows every normal-light scene)
   - override /student: rv_yolox
   - override /data: null
   - _self_
@@ -16,6 +17,9 @@ defaults:
 job: radteach.tasks.fusion_det.fusion_det
 fusion_det:
   envs: [indoor_normal, indoor_lowlight, outdoor_near, outdoor_far]
+  train_envs: null           # the training and validation sessions' environments; null: envs (the test ones)
+  labels: truth              # the training and validation boxes: truth (the simulator's) | teacher (the camera
+                             # teacher's confirmed tracks: the teacher-student variant; test boxes are always true)
   students: [yolox, rv_yolox]  # conf/student files; trained identically, the deltas are second − first
                              # (also faster_rcnn, rcf: torchvision's Faster R-CNN losses instead of SimOTA)
   size: cpu                  # student.size for both: cpu (2 CPU cores), nano, tiny, s, m, l, x (YOLOX's)

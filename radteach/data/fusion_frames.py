@@ -66,6 +66,13 @@ class DetectionTargets:
         """From any object with CameraTruth's ``frame``, ``box`` and ``ignore`` (every row class ``label``)."""
         return cls(truth.frame, truth.box, np.full(len(truth.frame), label), truth.ignore)
 
+    @classmethod
+    def from_camera_tracks(cls, tracks: Any, label: int = 0) -> DetectionTargets:
+        """From the camera teacher's tracks (`camera.types.CameraTracks`: ``frame``, ``box``): the
+        teacher–student variant's targets, every confirmed track box an object of class ``label``."""
+        n = len(tracks.frame)
+        return cls(tracks.frame, tracks.box, np.full(n, label), np.zeros(n, dtype=bool))
+
 
 @dataclass
 class FusionSession:

@@ -10,7 +10,10 @@ YOLOX against RV-YOLOX (default), Faster R-CNN against the RCF-style detector (`
    radar frame, that frame's radar clusters as image boxes (``fusion_det.radar_proposals``, DBSCAN with
    ``radar.cluster``: the RCF-style detector's radar proposals, `data.radar_proposals`) and the
    ground-truth person boxes (`eval.camera_truth`: the training targets and the measure; nothing at
-   inference reads them). Validation and test frames never flip.
+   inference reads them). Validation and test frames never flip. With ``fusion_det.labels=teacher`` the
+   training and validation targets are the camera teacher's confirmed tracks instead (the test targets stay
+   the truth), and ``fusion_det.train_envs`` may name other environments for training and validation than
+   ``envs`` for testing (e.g. daylight scenes taught by the camera, a dark one to test).
 4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
    the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions
    (YOLOX-family students with the SimOTA loss, the Faster R-CNN family with torchvision's losses).
@@ -46,6 +49,8 @@ if TYPE_CHECKING:
     from radteach.data.radar_proposals import RadarProposalSettings
 
 SPLITS = ("train", "val", "test")
+LABEL_SOURCES = ("truth", "teacher")
+COUNTS = ("teacher_boxes", "true_boxes", "teacher_matched")  # teacher_box_counts' keys
 
 
 def session_seeds(first_seed: int, counts: dict[str, int]) -> dict[str, list[int]]:
@@ -94,29 +99,65 @@ def _load_folders(cfg: DictConfig) -> tuple[dict[str, list], tuple[str, ...]]:
     return out, classes or ()
 
 
-def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> dict[str, list]:
-    """The `FusionSession` lists of each split of ``splits`` over every environment (others left empty)."""
+def label_source(fd: DictConfig) -> str:
+    """``fusion_det.labels``: where the training and validation boxes come from (truth or teacher)."""
+    from radteach.errors import ConfigError
+
+    source = str(fd.get("labels") or "truth")
+    if source not in LABEL_SOURCES:
+        raise ConfigError(f"fusion_det.labels is '{source}', expected one of {', '.join(LABEL_SOURCES)}")
+    return source
+
+
+def teacher_box_counts(targets, truth) -> dict[str, float]:
+    """Measuring only: the teacher's boxes against the true ones (IoU >= 0.5, greedy per frame), as counts
+    ``teacher_boxes``, ``true_boxes`` and ``teacher_matched``."""
+    import numpy as np
+
+    from radteach.eval.teacher_eval import greedy_match
+    from radteach.eval.teacher_metrics import box_iou
+
+    matched = 0
+    keep = ~truth.ignore
+    for frame in np.unique(targets.frame):
+        mine = targets.box[targets.frame == frame]
+        true = truth.box[keep & (truth.frame == frame)]
+        matched += len(greedy_match(box_iou(true, mine))) if len(true) and len(mine) else 0
+    return {"teacher_boxes": len(targets.frame), "true_boxes": int(keep.sum()), "teacher_matched": matched}
+
+
+def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[dict[str, list], dict[str, float]]:
+    """The `FusionSession` lists of each split of ``splits`` (others left empty): the training and validation
+    sessions of every environment of ``train_envs`` (default ``envs``), the test sessions of every one of
+    ``envs``; and, with teacher labels, `teacher_box_counts` summed per split (``labels/<split>/<count>``)."""
     from radteach.data.fusion_frames import DetectionTargets, load_fusion_session
     from radteach.data.radar_image import RadarImageSettings
     from radteach.errors import ConfigError
     from radteach.eval.camera_truth import camera_truth
     from radteach.io.session import load_ground_truth, load_session
     from radteach.radar.frame_points import FramePoints
+    from radteach.tasks.common import build_teacher
     from radteach.tasks.prepare_points import prepare_points
 
     fd = cfg.fusion_det
     counts = OmegaConf.to_container(fd.sessions, resolve=True)
     if int(counts.get("train", 0)) < 1 or int(counts.get("test", 0)) < 1:
         raise ConfigError(f"fusion_det.sessions is {counts}, expected train >= 1 and test >= 1 sessions per env")
+    fits = any(split != "test" for split in splits)
+    teacher = build_teacher(cfg.teacher) if label_source(fd) == "teacher" and fits else None
+    test_envs = [str(e) for e in fd.envs]
+    fit_envs = [str(e) for e in fd.get("train_envs") or test_envs]
+    label_counts: dict[str, float] = {}
     seeds = session_seeds(int(counts.get("first_seed", 0)), counts)
     settings = to_settings(RadarImageSettings, fd.radar_image, "fusion_det.radar_image")
     proposals = proposal_settings(cfg)
     radar_cfg = OmegaConf.to_container(cfg.radar, resolve=True)
     cache = Path(str(cfg.cache_dir)).expanduser()
     out: dict[str, list] = {s: [] for s in SPLITS}
-    for env_name in fd.envs:
+    for env_name in dict.fromkeys([*fit_envs, *test_envs]):
         env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
-        all_seeds = [s for split in splits for s in seeds[split]]
+        env_splits = [s for s in splits if env_name in (test_envs if s == "test" else fit_envs)]
+        all_seeds = [s for split in env_splits for s in seeds[split]]
         paths = dict(zip(all_seeds, simulated_sessions(cfg, all_seeds, env=env), strict=True))
         points = dict(
             zip(
@@ -125,22 +166,32 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> dict[st
                 strict=True,
             )
         )
-        for split in splits:
+        for split in env_splits:
             for seed in seeds[split]:
                 session = load_session(paths[seed])
                 truth = camera_truth(session, load_ground_truth(session))
+                targets = DetectionTargets.from_truth(truth)
+                if teacher is not None and split != "test":  # the test boxes are always the truth
+                    targets = DetectionTargets.from_camera_tracks(teacher.run(session))
+                    for k, v in teacher_box_counts(targets, truth).items():
+                        label_counts[f"labels/{split}/{k}"] = label_counts.get(f"labels/{split}/{k}", 0.0) + v
                 out[split].append(
                     load_fusion_session(
                         session,
                         FramePoints.load(points[seed]),
-                        DetectionTargets.from_truth(truth),
+                        targets,
                         settings,
                         frame_stride=int(fd.frame_stride),
                         group=str(env.name),
                         proposals=proposals,
                     )
                 )
-    return out
+    for split in ("train", "val"):
+        n = {k: label_counts.get(f"labels/{split}/{k}", 0.0) for k in COUNTS}
+        if n["teacher_boxes"] or n["true_boxes"]:
+            label_counts[f"labels/{split}/teacher_precision"] = n["teacher_matched"] / max(n["teacher_boxes"], 1.0)
+            label_counts[f"labels/{split}/teacher_recall"] = n["teacher_matched"] / max(n["true_boxes"], 1.0)
+    return out, label_counts
 
 
 def _student(cfg: DictConfig, name: str, num_classes: int):
@@ -209,11 +260,12 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
 
     out = run_folder(cfg)
     fd = cfg.fusion_det
+    label_counts: dict[str, float] = {}
     if fd.get("folders"):
         sessions, classes = _load_folders(cfg)
         envs = sorted({s.group for split in SPLITS for s in sessions[split]})
     else:
-        sessions, classes, envs = _load_sessions(cfg), ("person",), [str(e) for e in fd.envs]
+        (sessions, label_counts), classes, envs = _load_sessions(cfg), ("person",), [str(e) for e in fd.envs]
     datamodule = FusionDataModule(
         sessions["train"],
         sessions["val"],
@@ -224,7 +276,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
         camera_dropout=float(fd.get("camera_dropout") or 0.0),
         radar_dropout=float(fd.get("radar_dropout") or 0.0),
     )
-    metrics: dict[str, float] = {}
+    metrics: dict[str, float] = dict(label_counts)
     for split in SPLITS:
         metrics[f"sessions/{split}"] = float(len(sessions[split]))
         for s in sessions[split]:
@@ -296,7 +348,7 @@ def figure_from_run(run: Path, extra: list[tuple[str, Path, str]] = ()) -> None:
     if fd.get("folders"):
         sessions, classes = _load_folders(cfg)
     else:
-        sessions, classes = _load_sessions(cfg, ("test",)), ("person",)
+        sessions, classes = _load_sessions(cfg, ("test",))[0], ("person",)
     n = max(1, len(classes))
     systems = {label: load_detector(other, student, n) for label, other, student in extra}
     systems.update({name: load_detector(run, name, n) for name in fd.students})

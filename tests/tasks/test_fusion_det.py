@@ -107,3 +107,25 @@ def test_fusion_det_trains_on_fusion_folders_of_real_data(tmp_path):
     for student in ("yolox", "rv_yolox_learned"):
         value = metrics[f"{student}/test/site_b/AP50"]
         assert value == -1 or 0.0 <= value <= 1.0
+
+
+def test_teacher_labels_train_on_normal_light_and_test_in_the_dark(tmp_path):
+    metrics = train(
+        smoke(
+            tmp_path,
+            "fusion_det.labels=teacher",
+            "fusion_det.train_envs=[indoor_normal]",
+            "fusion_det.envs=[indoor_lowlight]",
+            "fusion_det.students=[yolox]",
+            "fusion_det.figure=null",
+        )
+    )
+    assert metrics["sessions/train"] == metrics["sessions/test"] == 1
+    assert metrics["labels/train/true_boxes"] > 0  # one person in view for most of the 2 s
+    assert metrics["labels/train/teacher_matched"] <= min(
+        metrics["labels/train/teacher_boxes"], metrics["labels/train/true_boxes"]
+    )
+    assert 0.0 <= metrics["labels/train/teacher_recall"] <= 1.0
+    assert "yolox/test/indoor_lowlight/AP50" in metrics and "yolox/test/indoor_normal/AP50" not in metrics
+    with pytest.raises(ConfigError, match="fusion_det.labels"):
+        train(smoke(tmp_path, "fusion_det.labels=camera"))
