@@ -15,3 +15,8 @@ system:
   label_smoothing: 0.1
 trainer:
   max_epochs: 12
+data:
+  augment:
+    time_shift: 5            # training windows start up to +-5 frames off the stride-10 grid: validation
+                             # 0.9844 / 0.9853 vs 0.9809 / 0.9853 without (seeds 0 / 1); rotation, scale,
+                             # jitter and point dropout did not help on validation (experiments/radhar.md, session 6)
