@@ -24,6 +24,10 @@ sessions:
 sim:
   duration_s: 30.0
   num_people: [1, 3]
+teacher:
+  tracker:
+    process_noise: 4.0       # people start and stop running: the camera tracker's default (1.0, a walker) broke
+                             # runners' tracks, so the labeler found too few (experiments/paper_tables.md)
 radar:
   cluster:
     eps: 0.5                 # people: one cluster per body
