@@ -68,6 +68,18 @@ def test_same_seed_same_result(roots, tmp_path):
     assert a["test/acc"] == b["test/acc"] and a["test/loss"] == b["test/loss"]
 
 
+def test_a_fit_does_not_depend_on_what_ran_before_it(roots, tmp_path):
+    from radteach.tasks.train import fit_and_test
+
+    cfg = compose_train(roots, tmp_path, "baselines=[]", "seed=3")
+    results = []
+    for draws in (0, 1000):
+        torch.rand(draws)  # another fit (or anything else) used the global generators before this one
+        datamodule = instantiate(cfg.data)
+        results.append(fit_and_test(cfg, datamodule, tmp_path / f"after_{draws}"))
+    assert results[0]["test/acc"] == results[1]["test/acc"] and results[0]["test/loss"] == results[1]["test/loss"]
+
+
 def test_overfitting_two_batches(roots, tmp_path):
     train_root, test_root, cache = roots
     cfg = compose("train", ["+exp=radhar", "+debug=overfit", f"data.train_root={train_root}",
