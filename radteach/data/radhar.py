@@ -22,7 +22,7 @@ torch's generator, so ``seed_everything(..., workers=True)`` makes augmented run
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -99,10 +99,6 @@ class Augment:
     def names(cls) -> list[str]:
         """The field names, in order."""
         return [f.name for f in fields(cls)]
-
-    def as_dict(self) -> dict[str, float]:
-        """The fields as a plain dict."""
-        return asdict(self)
 
 
 def shifted_start(start: int, num_frames: int, length: int, time_shift: int, rng: np.random.Generator,

@@ -109,21 +109,16 @@ def label_source(fd: DictConfig) -> str:
     return source
 
 
-def teacher_box_counts(targets, truth) -> dict[str, float]:
-    """Measuring only: the teacher's boxes against the true ones (IoU >= 0.5, greedy per frame), as counts
-    ``teacher_boxes``, ``true_boxes`` and ``teacher_matched``."""
-    import numpy as np
+def teacher_box_counts(tracks, truth) -> dict[str, float]:
+    """Measuring only: the teacher's track boxes against the true ones (`teacher_eval.match_tracks`, IoU >= 0.5
+    per frame), as counts ``teacher_boxes``, ``true_boxes`` and ``teacher_matched``."""
+    from radteach.eval.teacher_eval import match_tracks
 
-    from radteach.eval.teacher_eval import greedy_match
-    from radteach.eval.teacher_metrics import box_iou
-
-    matched = 0
-    keep = ~truth.ignore
-    for frame in np.unique(targets.frame):
-        mine = targets.box[targets.frame == frame]
-        true = truth.box[keep & (truth.frame == frame)]
-        matched += len(greedy_match(box_iou(true, mine))) if len(true) and len(mine) else 0
-    return {"teacher_boxes": len(targets.frame), "true_boxes": int(keep.sum()), "teacher_matched": matched}
+    return {
+        "teacher_boxes": len(tracks.frame),
+        "true_boxes": int((~truth.ignore).sum()),
+        "teacher_matched": len(match_tracks(tracks, truth)),
+    }
 
 
 def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[dict[str, list], dict[str, float]]:
@@ -172,8 +167,9 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
                 truth = camera_truth(session, load_ground_truth(session))
                 targets = DetectionTargets.from_truth(truth)
                 if teacher is not None and split != "test":  # the test boxes are always the truth
-                    targets = DetectionTargets.from_camera_tracks(teacher.run(session))
-                    for k, v in teacher_box_counts(targets, truth).items():
+                    tracks = teacher.run(session)
+                    targets = DetectionTargets.from_camera_tracks(tracks)
+                    for k, v in teacher_box_counts(tracks, truth).items():
                         label_counts[f"labels/{split}/{k}"] = label_counts.get(f"labels/{split}/{k}", 0.0) + v
                 out[split].append(
                     load_fusion_session(
