@@ -197,9 +197,10 @@ def _track_windows(pos: np.ndarray, n: int, duration: np.ndarray) -> _TrackWindo
     below any threshold; windows that include an absent frame are garbage and must be masked out.
     """
     m = n - 1
-    with np.errstate(invalid="ignore"):
-        centre = np.nanmean(np.where(np.isfinite(pos), pos, np.nan), axis=1, keepdims=True)
-    p = np.nan_to_num(pos - np.nan_to_num(centre))
+    present = np.isfinite(pos)
+    count = np.maximum(present.sum(axis=1, keepdims=True), 1)
+    centre = np.where(present, pos, 0.0).sum(axis=1, keepdims=True) / count  # 0 for a track never present
+    p = np.nan_to_num(pos - centre)
     d = np.diff(p, axis=1)
     disp_sum = _window_sums(d, m)
     disp_var = np.maximum(np.sum(_window_sums(d * d, m) - disp_sum**2 / m, axis=-1), 0.0)

@@ -15,7 +15,10 @@ window, the window centroid, and FFT magnitudes of the centroid height and mean 
 the network starts from what the feature baseline knows and learns what the statistics miss.
 With ``track_speed`` it also reads ``speed`` ``[B, T]`` (the radar track's ground speed, m/s, from
 `radteach.data.labeled`) as one more frame statistic: the strongest single cue between walking and
-running when a person crosses the line of sight.
+running when a person crosses the line of sight. With ``micro_doppler`` it also reads ``spec``
+``[B, T·S, F]`` (the track's micro-Doppler columns, S per frame): each frame's mean and max velocity
+profile goes through a small MLP into the frame's features, so the spread of the limbs' velocities
+(a runner's wider swing, a fall's burst) is seen frame by frame beside the point statistics.
 """
 
 from __future__ import annotations
@@ -46,6 +49,9 @@ FRAME_STATS = (
 """Per-frame statistics (:func:`frame_statistics`): log(1 + point count); centroid minus the window's
 centroid (m); std and extent (max − min) of x, y, z (m); velocity mean, std, min, max (m/s); intensity
 mean and std, standardised by the model's ``intensity_db``."""
+
+FFT_STATS = ("cz", "v_mean")
+"""The frame statistics whose spectra the window summary carries by default."""
 
 
 def masked_mean(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -94,18 +100,29 @@ def frame_statistics(
     )
 
 
-def window_summary(stats: torch.Tensor, centre: torch.Tensor, fft_bins: int = 8) -> torch.Tensor:
-    """float [B, 4·S + 3 + 2·fft_bins]: mean, std, min and max over time of ``stats`` ``[B, T, S]``
-    (S = 16, or 17 with the track speed), the window centroid ``centre`` ``[B, 3]`` (m), and ``|rfft| / T``
-    bins 1..fft_bins of the mean-removed centroid height (cz) and mean velocity series (bins beyond T's
-    Nyquist are 0)."""
+def window_summary(
+    stats: torch.Tensor, centre: torch.Tensor, fft_bins: int = 8, fft_stats: tuple[str, ...] = FFT_STATS
+) -> torch.Tensor:
+    """float [B, 4·S + 3 + len(fft_stats)·fft_bins]: mean, std, min and max over time of ``stats``
+    ``[B, T, S]`` (S = 16, or 17 with the track speed), the window centroid ``centre`` ``[B, 3]`` (m), and
+    ``|rfft| / T`` bins 1..fft_bins of each mean-removed series named in ``fft_stats`` (default the centroid
+    height cz and the mean velocity; bins beyond T's Nyquist are 0)."""
     t = stats.shape[1]
     parts = [stats.mean(dim=1), stats.std(dim=1, unbiased=False), stats.amin(dim=1), stats.amax(dim=1), centre]
-    for name in ("cz", "v_mean"):
+    for name in fft_stats:
         s = stats[..., FRAME_STATS.index(name)]
         spec = torch.fft.rfft(s - s.mean(dim=1, keepdim=True), dim=1).abs()[:, 1 : 1 + fft_bins] / t
         parts.append(nn.functional.pad(spec, (0, fft_bins - spec.shape[1])))
     return torch.cat(parts, dim=-1)
+
+
+def doppler_profiles(spec: torch.Tensor, frames: int) -> torch.Tensor:
+    """``[B, T, 2F]``: each frame's mean and max over its S micro-Doppler columns (``spec`` ``[B, T·S, F]``)."""
+    b, length, f = spec.shape
+    if length % frames:
+        raise ValueError(f"spec has {length} columns, expected a multiple of the window's {frames} frames")
+    cols = spec.reshape(b, frames, length // frames, f)
+    return torch.cat([cols.mean(dim=2), cols.amax(dim=2)], dim=-1)
 
 
 class _TemporalBlock(nn.Module):
@@ -135,7 +152,8 @@ class PointStatsTcn(nn.Module):
     from its frame centroid and from the window centroid, velocity and intensity; masked max and mean);
     summary: give the head :func:`window_summary`; attention: add attention pooling over time to mean
     and max pooling; intensity_db: (mean, std) in dB used to standardise intensities; track_speed: read
-    ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none).
+    ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none);
+    micro_doppler: read ``batch["spec"]`` (``doppler_bins`` velocity bins) as per-frame Doppler profiles.
     """
 
     def __init__(
@@ -150,8 +168,11 @@ class PointStatsTcn(nn.Module):
         summary: bool = True,
         attention: bool = False,
         fft_bins: int = 8,
+        fft_stats: tuple[str, ...] = FFT_STATS,
         intensity_db: tuple[float, float] = (28.6, 3.5),
         track_speed: bool = False,
+        micro_doppler: bool = False,
+        doppler_bins: int = 64,
     ):
         super().__init__()
         if in_features != 5:
@@ -160,8 +181,16 @@ class PointStatsTcn(nn.Module):
             raise ValueError(f"kernel is {kernel}, expected an odd number >= 1")
         self.track_speed = bool(track_speed)
         shapes: dict[str, tuple[int, ...]] = {"points": (-1, -1, in_features), "mask": (-1, -1)}
-        self.input_spec = InputSpec({**shapes, "speed": (-1,)} if self.track_speed else shapes)
+        if self.track_speed:
+            shapes["speed"] = (-1,)
+        if micro_doppler:
+            shapes["spec"] = (-1, int(doppler_bins))
+        self.input_spec = InputSpec(shapes)
         self.intensity_db = (float(intensity_db[0]), float(intensity_db[1]))
+        unknown = sorted(set(fft_stats) - set(FRAME_STATS))
+        if unknown:
+            raise ValueError(f"fft_stats has {', '.join(unknown)}, expected names from {', '.join(FRAME_STATS)}")
+        self.fft_stats = tuple(fft_stats)
         self.fft_bins, self.use_points, self.use_summary = int(fft_bins), bool(point_encoder), bool(summary)
         n_stats = len(FRAME_STATS) + int(self.track_speed)
         d = 2 * width
@@ -170,11 +199,15 @@ class PointStatsTcn(nn.Module):
         if self.use_points:
             self.point_mlp = nn.Sequential(nn.Linear(8, width), nn.GELU(), nn.Linear(width, 2 * width), nn.GELU())
             frame_in += 4 * width
+        self.doppler_mlp = None
+        if micro_doppler:
+            self.doppler_mlp = nn.Sequential(nn.Linear(2 * int(doppler_bins), 2 * width), nn.GELU())
+            frame_in += 2 * width
         self.frame_proj = nn.Sequential(nn.Linear(frame_in, d), nn.LayerNorm(d), nn.GELU())
         self.temporal = nn.Sequential(*[_TemporalBlock(d, kernel, 2**i, dropout) for i in range(depth)])
         self.attention = nn.Linear(d, 1) if attention else None
         pooled = (3 if attention else 2) * d
-        summary_dim = 4 * n_stats + 3 + 2 * self.fft_bins if self.use_summary else 0
+        summary_dim = 4 * n_stats + 3 + len(self.fft_stats) * self.fft_bins if self.use_summary else 0
         self.summary_norm = nn.BatchNorm1d(summary_dim) if self.use_summary else None
         self.head = nn.Sequential(
             nn.Dropout(dropout),
@@ -201,11 +234,13 @@ class PointStatsTcn(nn.Module):
             )
             h = self.point_mlp(feats)  # [B, T, P, 2w]
             parts += [masked_max(h, mask), masked_mean(h, mask)]
+        if self.doppler_mlp is not None:
+            parts.append(self.doppler_mlp(doppler_profiles(batch["spec"], t)))
         frames = self.frame_proj(torch.cat(parts, dim=-1))  # [B, T, d]
         z = self.temporal(frames.transpose(1, 2).contiguous()).transpose(1, 2)  # [B, T, d]
         pooled = [z.mean(dim=1), z.amax(dim=1)]
         if self.attention is not None:
             pooled.append((torch.softmax(self.attention(z), dim=1) * z).sum(dim=1))
         if self.summary_norm is not None:
-            pooled.append(self.summary_norm(window_summary(stats, centre, self.fft_bins)))
+            pooled.append(self.summary_norm(window_summary(stats, centre, self.fft_bins, self.fft_stats)))
         return self.head(torch.cat(pooled, dim=-1))

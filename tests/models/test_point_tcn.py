@@ -8,7 +8,7 @@ import math
 import pytest
 import torch
 
-from radteach.models.point_tcn import FRAME_STATS, PointStatsTcn, frame_statistics, window_summary
+from radteach.models.point_tcn import FRAME_STATS, PointStatsTcn, doppler_profiles, frame_statistics, window_summary
 
 
 def test_frame_statistics_by_hand():
@@ -67,6 +67,23 @@ def test_window_summary_fft_of_a_cosine():
     assert out[0, 3 * n + i].item() == pytest.approx(1.3, abs=1e-6)  # max
 
 
+def test_the_spectra_follow_fft_stats():
+    # ex(t) = 0.2 cos(2π·5t/T) + 0.6 (a jumping jack's lateral extent): bin 5 holds 0.1, in fft_stats' order.
+    t = 40
+    stats = torch.zeros(1, t, len(FRAME_STATS))
+    stats[..., FRAME_STATS.index("ex")] = 0.6 + 0.2 * torch.cos(2 * math.pi * 5 * torch.arange(t) / t)
+    out = window_summary(stats, torch.zeros(1, 3), fft_bins=6, fft_stats=("cz", "ex"))
+    n = len(FRAME_STATS)
+    assert out.shape == (1, 4 * n + 3 + 12)
+    expected = torch.zeros(12)
+    expected[6 + 4] = 0.1
+    torch.testing.assert_close(out[0, 4 * n + 3 :], expected, atol=1e-6, rtol=0)
+    model = PointStatsTcn(num_classes=3, fft_stats=["cz", "v_mean", "ex"])  # a list, as Hydra gives it
+    assert model.summary_norm.num_features == 4 * n + 3 + 3 * 8
+    with pytest.raises(ValueError, match="fft_stats has width"):
+        PointStatsTcn(num_classes=3, fft_stats=("cz", "width"))
+
+
 def test_short_windows_pad_the_spectrum():
     out = window_summary(torch.randn(1, 6, len(FRAME_STATS)), torch.zeros(1, 3), fft_bins=8)
     assert out.shape == (1, 4 * len(FRAME_STATS) + 3 + 16)
@@ -80,6 +97,7 @@ OPTIONS = [
     {"summary": False},
     {"depth": 1, "kernel": 3},
     {"track_speed": True},
+    {"track_speed": True, "micro_doppler": True, "doppler_bins": 16},
 ]
 
 
@@ -120,6 +138,26 @@ def test_track_speed_is_read_only_when_asked_for():
     batch = with_speed.input_spec.dummy_batch(3, free=(10, 8))
     with torch.no_grad():
         assert not torch.allclose(with_speed(batch), with_speed({**batch, "speed": batch["speed"] + 3.0}))
+
+
+def test_doppler_profiles_are_each_frames_mean_and_max():
+    # Two frames of three micro-Doppler columns over two velocity bins.
+    spec = torch.tensor([[[1.0, 0.0], [2.0, 3.0], [3.0, 0.0], [0.0, -1.0], [0.0, -2.0], [6.0, -3.0]]])
+    expected = torch.tensor([[[2.0, 1.0, 3.0, 3.0], [2.0, -2.0, 6.0, -1.0]]])
+    torch.testing.assert_close(doppler_profiles(spec, frames=2), expected)
+    with pytest.raises(ValueError, match="multiple of the window's 4 frames"):
+        doppler_profiles(spec, frames=4)
+
+
+def test_micro_doppler_is_read_only_when_asked_for():
+    torch.manual_seed(4)
+    model = PointStatsTcn(num_classes=4, micro_doppler=True, doppler_bins=8).eval()
+    assert model.input_spec.shapes["spec"] == (-1, 8)
+    assert "spec" not in PointStatsTcn(num_classes=4).input_spec.shapes
+    batch = model.input_spec.dummy_batch(3, free=(10, 8))
+    batch["spec"] = torch.randn(3, 20, 8)  # 2 columns per frame
+    with torch.no_grad():
+        assert not torch.allclose(model(batch), model({**batch, "spec": batch["spec"].flip(-1)}))
 
 
 def test_bad_options_are_refused():
