@@ -11,7 +11,8 @@ z, velocity mean / std / min / max, intensity mean / std); a PointNet branch (``
 adds learnt max- and mean-pooled point features. A residual stack of dilated 1D convolutions mixes the
 frames; its output is pooled over time (mean and max, optionally attention), and the head also sees
 the window's summary (:func:`window_summary`: each frame statistic's mean, std, min and max over the
-window, the window centroid, and FFT magnitudes of the centroid height and mean velocity series), so
+window, the window centroid, and FFT magnitudes of chosen frame-statistic series, ``fft_stats``: by default
+the centroid height and the mean velocity), so
 the network starts from what the feature baseline knows and learns what the statistics miss.
 With ``track_speed`` it also reads ``speed`` ``[B, T]`` (the radar track's ground speed, m/s, from
 `radteach.data.labeled`) as one more frame statistic: the strongest single cue between walking and
@@ -151,7 +152,8 @@ class PointStatsTcn(nn.Module):
     (odd) kernel size in frames; point_encoder: add a PointNet branch (shared MLP on each point's offset
     from its frame centroid and from the window centroid, velocity and intensity; masked max and mean);
     summary: give the head :func:`window_summary`; attention: add attention pooling over time to mean
-    and max pooling; intensity_db: (mean, std) in dB used to standardise intensities; track_speed: read
+    and max pooling; fft_bins / fft_stats: the summary's spectrum bins per series and the `FRAME_STATS`
+    series they are taken of; intensity_db: (mean, std) in dB used to standardise intensities; track_speed: read
     ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none);
     micro_doppler: read ``batch["spec"]`` (``doppler_bins`` velocity bins) as per-frame Doppler profiles.
     """
