@@ -8,10 +8,6 @@ defaults:
   - override /data: radhar
 baselines: [hgb, svm, mlp, cnn_bilstm]
 ensemble: hgb                # also the student averaged with HGB (weight chosen on validation): ensemble/test_acc
-student:
-  fft_stats: [cz, v_mean, ex, ez]   # also the spectra of the lateral and vertical extent (a jumping jack's arms and
-                             # legs): validation 0.9879 / 0.9965 / 0.9887 vs 0.9844 / 0.9853 / 0.9870 (seeds 0-2;
-                             # experiments/radhar.md, session 7)
 optimizer:
   lr: 0.003
   weight_decay: 0.05

@@ -8,5 +8,7 @@ point_encoder: true          # PointNet branch beside the statistics
 summary: true                # window statistics and FFT magnitudes beside the pooled TCN output
 attention: false             # attention pooling over time beside mean and max
 fft_bins: 8
-fft_stats: [cz, v_mean]   # frame statistics whose spectra (fft_bins each) the window summary carries
+fft_stats: [cz, v_mean, ex, ez]  # the frame statistics whose spectra (fft_bins each) the window summary carries; the
+                             # extents' (a jumping jack's arms and legs) lift RadHAR's validation to 0.9910 from
+                             # 0.9856 with [cz, v_mean] (3 seeds; experiments/radhar.md, session 7)
 intensity_db: [28.6, 3.5]    # (mean, std) used to standardise intensities (RadHAR's training split)
