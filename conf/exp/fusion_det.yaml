@@ -1,6 +1,6 @@
 # @package _global_
 # Camera-only YOLOX against RV-YOLOX (camera + radar pseudo-image) on simulated sessions in the four environments.
-# `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=6]`
+# `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=12]`
 # `... "fusion_det.students=[faster_rcnn,rcf]"`: camera-only Faster R-CNN against the RCF-style detector (radar
 # cluster boxes as extra proposals, a radar feature fused per proposal), trained and tested on the same frames.
 # Trains both students identically on the mix of environments (ground-truth person boxes), tests each once on
@@ -27,12 +27,14 @@ fusion_det:
   width: null
   sessions:                  # per environment; seeds first_seed .. in the order train, val, test
     first_seed: 0
-    train: 3
+    train: 6                 # a seed fixes the scene's people for all four environments: 6 training scenes (1-3
+                             # people) instead of 3, at the same frame budget (frame_stride 4), so a test scene with
+                             # more people than every training one is less likely (experiments/fusion_tables.md, run 6)
     val: 1
-    test: 1
+    test: 2
   folders: null              # real data instead of simulation: {train: [DIR, ...], val: [...], test: [...]},
                              # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
-  frame_stride: 2            # every 2nd camera frame (7.5 Hz): neighbouring frames are nearly the same image
+  frame_stride: 4            # every 4th camera frame (3.75 Hz): neighbouring frames are nearly the same image
   batch_size: 8
   camera_dropout: 0.0        # share of training frames with a black camera image (RCF paper: camera-disabled frames)
   radar_dropout: 0.0         # share of training frames with no radar
