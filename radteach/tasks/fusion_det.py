@@ -43,7 +43,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import config_dir, to_settings
 from radteach.tasks.common import simulated_sessions
-from radteach.tasks.train import run_folder, scheduler_from_config
+from radteach.tasks.train import run_folder, scheduler_from_config, seed_run
 
 if TYPE_CHECKING:
     from radteach.data.radar_proposals import RadarProposalSettings
@@ -208,7 +208,7 @@ def fit_and_test_detector(
 
     from radteach.systems.fusion_detection import FusionDetectionSystem
 
-    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    seed_run(cfg)  # every student starts from cfg.seed
     model = _student(cfg, name, num_classes)
     trainer_cfg = OmegaConf.to_container(cfg.trainer, resolve=True)
     if not datamodule.has_val:

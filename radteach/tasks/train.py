@@ -93,7 +93,7 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
         )
     # Every fit starts from cfg.seed, so a student does not depend on what trained before it in the same run
     # (har_indoor's ground-truth-trained student on the camera-labeled one's number of batches).
-    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    seed_run(cfg)
     start = time.perf_counter()
     datamodule.setup("fit")
     model = instantiate(cfg.student, num_classes=datamodule.num_classes, in_features=datamodule.num_features)
