@@ -2,7 +2,9 @@
 board: iwr6843isk          # antenna table when the cfg has no antGeometry lines: iwr6843isk | iwr6843aop | iwr6843ods
 range_window: hann         # rect | hann | hamming | blackman | blackmanharris
 doppler_window: hann
-clutter_removal: true      # subtract the mean over loops (static returns)
+clutter_removal: true      # subtract the mean over loops (static returns; a person standing still too)
+clutter_map_s: null        # with clutter_removal false: subtract a running map of the static returns with this time
+                           # constant (s) instead; walls vanish, a person who stops stays visible for about this long
 min_range_m: 0.3           # drop detections closer than this (DC leakage)
 max_range_m: null          # null: up to the cfg's maximum range
 cfar:

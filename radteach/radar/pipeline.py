@@ -30,7 +30,11 @@ class RadarSettings:
     """DSP settings of the radar front end (Hydra group ``radar``).
 
     board: antenna table used when the cfg has no antGeometry lines (iwr6843isk, iwr6843aop, iwr6843ods).
-    range_window / doppler_window: FFT windows. clutter_removal: subtract the mean over loops.
+    range_window / doppler_window: FFT windows. clutter_removal: subtract the mean over loops (removes
+    everything at zero Doppler, a person standing still too). clutter_map_s: with clutter_removal false,
+    subtract instead a running map of the static returns, an exponential average of each frame's mean over
+    loops with this time constant (s): walls and furniture, fixed for good, vanish, while a person who
+    stops stays visible for about this long (None: no map).
     min_range_m / max_range_m: detections outside are dropped (the first bins hold DC leakage);
     max_range_m = None keeps everything up to the cfg's maximum range.
     """
@@ -39,6 +43,7 @@ class RadarSettings:
     range_window: str = "hann"
     doppler_window: str = "hann"
     clutter_removal: bool = True
+    clutter_map_s: float | None = None
     min_range_m: float = 0.3
     max_range_m: float | None = None
     cfar: CfarSettings = field(default_factory=CfarSettings)
@@ -54,6 +59,16 @@ class RadarSettings:
             if getattr(self, name) not in fft.WINDOWS:
                 raise ConfigError(
                     f"radar.{name} is '{getattr(self, name)}', expected one of {', '.join(fft.WINDOWS)}"
+                )
+        if self.clutter_map_s is not None:
+            if self.clutter_map_s <= 0:
+                raise ConfigError(
+                    f"radar.clutter_map_s is {self.clutter_map_s}, expected a time constant > 0 (s) or null"
+                )
+            if self.clutter_removal:
+                raise ConfigError(
+                    "radar.clutter_map_s is set with radar.clutter_removal true, expected clutter_removal false "
+                    "(the map replaces the mean over loops)"
                 )
         if self.min_range_m < 0:
             raise ConfigError(f"radar.min_range_m is {self.min_range_m}, expected >= 0")
@@ -86,8 +101,44 @@ def bpm_decode(cube: np.ndarray) -> np.ndarray:
     return np.stack([(a + b) * 0.5, (a - b) * 0.5], axis=1)
 
 
+class StaticMap:
+    """Running map of the static returns (``RadarSettings.clutter_map_s``) over the frames of one capture.
+
+    Each frame's mean over loops (its zero-Doppler part) updates an exponential average with time constant
+    ``tau_s``, bias-corrected as in Adam so that the first frames are not pulled towards zero. `subtract`
+    removes the map built from the frames before this one (the first frame: its own mean, as clutter
+    removal does), then adds this frame.
+    """
+
+    def __init__(self, tau_s: float, frame_period_s: float):
+        self.tau_s = float(tau_s)
+        self.frame_period_s = float(frame_period_s)
+        self.total: np.ndarray | None = None
+        self.weight = 0.0
+        self.last_t: float | None = None
+
+    def subtract(self, spec: np.ndarray, t: float) -> np.ndarray:
+        """Range spectra ``[L, M, K, R]`` (changed in place) minus the map; updates the map with this frame."""
+        mean = spec.mean(axis=0)
+        dt = t - self.last_t if self.last_t is not None and t > self.last_t else self.frame_period_s
+        self.last_t = t
+        keep = float(np.exp(-dt / self.tau_s))
+        if self.total is None:
+            spec -= mean
+            self.total, self.weight = mean * (1 - keep), 1 - keep
+            return spec
+        spec -= self.total / self.weight
+        self.total = keep * self.total + (1 - keep) * mean
+        self.weight = keep * self.weight + (1 - keep)
+        return spec
+
+
 class RadarPipeline:
-    """Processes single frames of one chirp configuration; build once, call `process` per frame."""
+    """Processes single frames of one chirp configuration; build once, call `process` per frame.
+
+    With ``clutter_map_s`` it keeps a `StaticMap` across calls: give one capture's frames in order, and
+    build a new pipeline for the next capture.
+    """
 
     def __init__(self, cfg: RadarConfig, settings: RadarSettings | None = None, workers: int = 1):
         if not cfg.adc_complex:
@@ -109,10 +160,12 @@ class RadarPipeline:
         # The map integrates |X|² over all virtual channels: CFAR thresholds must know it.
         self.cfar_settings = dataclasses.replace(self.settings.cfar, num_integrated=self.num_virtual)
         self.angle = AngleEstimator(self.array, self.settings.angle)
+        tau = self.settings.clutter_map_s
+        self.static_map = StaticMap(tau, cfg.frame_period_s) if tau is not None else None
 
     # ------------------------------------------------------------------ stages
-    def range_stage(self, cube: np.ndarray) -> np.ndarray:
-        """ADC cube ``[L, M, K, N]`` → range spectra ``[L, M, K, R]`` (clutter removed if set)."""
+    def range_stage(self, cube: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """ADC cube ``[L, M, K, N]`` at time ``t`` (s) → range spectra ``[L, M, K, R]`` (clutter removed if set)."""
         if cube.shape != self.cfg.cube_shape:
             raise DataFormatError(
                 f"frame cube has shape {cube.shape}, expected {self.cfg.cube_shape} (loops, tx, rx, samples)"
@@ -122,6 +175,8 @@ class RadarPipeline:
         spec = fft.range_fft(cube, self.range_fft_size, self.settings.range_window, self.workers)
         if self.settings.clutter_removal:
             spec = fft.remove_static_clutter(spec, axis=0, inplace=True)
+        elif self.static_map is not None:
+            spec = self.static_map.subtract(spec, t)
         return spec
 
     def doppler_stage(self, range_cube: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -158,7 +213,7 @@ class RadarPipeline:
         return_range_cube: bool = False,
     ) -> FrameResult:
         """Run the chain on one frame cube ``complex64 [loops, tx, rx, samples]``."""
-        range_cube = self.range_stage(cube)
+        range_cube = self.range_stage(cube, t)
         rd, power = self.doppler_stage(range_cube)
         detections, snr_db = self.detect_stage(power)
         ux, uz = self.angle_stage(rd, range_cube, detections)

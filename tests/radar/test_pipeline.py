@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from signal_model import FS, ISK_ALPHA, ISK_CFG, LAMBDA, RANGE_BIN, SLOPE, TC, V_RES, C, noise, target_signal
 
+from radteach.errors import ConfigError
 from radteach.io import ti_cfg
 from radteach.radar.angle import AngleSettings
 from radteach.radar.pipeline import RadarPipeline, RadarSettings
@@ -161,3 +162,31 @@ def test_a_frame_without_detections_gives_empty_tables(method):
     result = pipe.process(np.zeros(CFG.cube_shape, dtype=np.complex64), return_rd=True)
     assert len(result.points) == 0 and len(result.clusters) == 0
     assert result.rd_map.shape == (64, 256)
+
+
+def test_static_map_removes_a_fixed_wall_and_keeps_a_person_who_just_stopped():
+    """clutter_map_s: a wall there from the start vanishes; a person standing still since 0.5 s is kept while
+    the map is young (t − 0.5 s << tau) and fades as exp(−t / tau) in amplitude: 5 tau later by 43 dB."""
+    settings = RadarSettings(clutter_removal=False, clutter_map_s=1.0)
+    pipe = RadarPipeline(CFG, settings)
+    rng = np.random.default_rng(4)
+    wall, person = target_signal(3.0, 0.0, 0.0, 0.0), target_signal(6.0, 0.0, 0.3, 0.0)
+    found, person_snr = {}, {}
+    for k in range(111):
+        cube = wall + (person if k >= 10 else 0) + noise(wall.shape, 10 ** (-20 / 10), rng)
+        points = pipe.process(cube.astype(np.complex64), k, 0.05 * k).points
+        found[k] = {r: np.abs(points["range"] - r) < RANGE_BIN for r in (3.0, 6.0)}
+        person_snr[k] = points["snr_db"][found[k][6.0]].max(initial=-np.inf)
+    assert not any(found[k][3.0].any() for k in range(1, 111))
+    assert all(found[k][6.0].any() for k in (10, 11, 12, 13))
+    assert person_snr[10] - person_snr[110] > 35.0
+    cube = wall + person + noise(wall.shape, 10 ** (-20 / 10), rng)
+    removed = RadarPipeline(CFG).process(cube.astype(np.complex64)).points
+    assert not np.any(np.abs(removed["range"] - 6.0) < RANGE_BIN)  # the mean over loops takes it at once
+
+
+def test_static_map_needs_clutter_removal_off_and_a_positive_time_constant():
+    with pytest.raises(ConfigError, match="clutter_removal"):
+        RadarSettings(clutter_map_s=5.0)
+    with pytest.raises(ConfigError, match="clutter_map_s"):
+        RadarSettings(clutter_removal=False, clutter_map_s=0.0)
