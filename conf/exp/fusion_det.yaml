@@ -67,6 +67,8 @@ sim:
 radar:
   clutter_removal: false     # keep zero-Doppler returns: a person standing or lying still is one (with removal only
                              # ~40 % of person boxes have a radar point; without, all: experiments/fusion_tables.md)
+  clutter_map_s: 5.0         # but subtract the running map of static returns: walls vanish, people stay (88 % of the
+                             # points on a person, against 37 %; validation AP50 of rv_yolox 0.860 vs 0.707: run 7)
 optimizer:
   lr: 0.003
   weight_decay: 0.0005
