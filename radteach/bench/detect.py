@@ -36,7 +36,8 @@ def _radar_draw_seconds(points: int, repeats: int = 50) -> float:
 
 
 def _batch(shapes: dict, n: int, height: int, width: int, points: int) -> dict[str, torch.Tensor]:
-    """Random inputs for a detector's input spec: images, or radar points with pixels and a mask."""
+    """Random inputs for a detector's input spec: images, radar points with pixels and a mask, radar boxes,
+    range-Doppler maps."""
     batch: dict[str, torch.Tensor] = {}
     for key in shapes:
         if key in ("image", "radar_image"):
@@ -52,6 +53,10 @@ def _batch(shapes: dict, n: int, height: int, width: int, points: int) -> dict[s
         elif key == "radar_boxes":  # per image 4 boxes of a quarter of the image
             x0, y0 = torch.rand(4, 1) * width * 0.75, torch.rand(4, 1) * height * 0.75
             batch[key] = [torch.cat([x0, y0, x0 + width / 4, y0 + height / 4], dim=1)] * n
+        elif key == "radar_rd":  # the IWR6843 cfg's 64 Doppler x 256 range bins, dB
+            batch[key] = torch.rand(n, shapes[key][0], 64, 256) * 40
+        elif key == "rd_range_m":
+            batch[key] = torch.arange(256) * 0.0976
     return batch
 
 

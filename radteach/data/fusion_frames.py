@@ -82,7 +82,9 @@ class FusionSession:
     [N, H, W, 3] BGR. camera_frame: int64 [N], the camera frame numbers. radar: per frame the
     `ProjectedPoints` of its radar frame. boxes, labels, ignore: per frame [n, 4] / [n] / [n].
     imager: draws the radar images. stats: the counts of the module docstring. radar_boxes: per frame
-    float32 [k, 4], its radar clusters' boxes (`data.radar_proposals`).
+    float32 [k, 4], its radar clusters' boxes (`data.radar_proposals`). rd: float16 [F, D, R] the range-Doppler
+    maps of the session's radar frames (dB; `FramePoints.rd`), rd_range_m: float32 [R], radar_frame: int64
+    [N] each kept frame's radar frame; all None without maps.
     """
 
     name: str
@@ -96,6 +98,18 @@ class FusionSession:
     imager: RadarImager
     stats: dict[str, int] = field(default_factory=dict)
     radar_boxes: list[np.ndarray] = field(default_factory=list)
+    rd: np.ndarray | None = None
+    rd_range_m: np.ndarray | None = None
+    radar_frame: np.ndarray | None = None
+
+    def rd_window(self, i: int, frames: int) -> np.ndarray:
+        """float32 [frames, D, R]: the range-Doppler maps of kept frame ``i``'s radar frame and the ``frames`` − 1
+        before it (the session's first map repeated before its start)."""
+        if self.rd is None or self.radar_frame is None:
+            raise ConfigError(f"{self.name}: the session has no range-Doppler maps, expected FramePoints with keep_rd")
+        j = int(self.radar_frame[i])
+        rows = np.clip(np.arange(j - frames + 1, j + 1), 0, None)
+        return self.rd[rows].astype(np.float32)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -212,7 +226,8 @@ def load_fusion_session(
             f"{cam[0]:.2f}..{cam[-1]:.2f} s, radar {rad[0] if len(rad) else float('nan'):.2f}.."
             f"{rad[-1] if len(rad) else float('nan'):.2f} s), expected recordings that overlap in time"
         )
-    keep = set(wanted[radar_of[wanted] >= 0].tolist())
+    kept = wanted[radar_of[wanted] >= 0]
+    keep = set(kept.tolist())
     out = _Collector(imager, proposals)
     out.stats["camera_frames"] = len(wanted)
     out.stats["frames_without_radar"] = len(wanted) - len(keep)
@@ -222,7 +237,10 @@ def load_fusion_session(
             out.add(
                 i, img, points.frame(int(radar_of[i])), targets.box[rows], targets.label[rows], targets.ignore[rows]
             )
-    return out.session(session.name, group)
+    result = out.session(session.name, group)
+    if points.rd is not None:
+        result.rd, result.rd_range_m, result.radar_frame = points.rd, points.rd_range_m, radar_of[kept]
+    return result
 
 
 def load_fusion_folder(
@@ -265,6 +283,10 @@ class FusionFrames(Dataset):
     boxes), as in the RCF paper's training mix (1,617 frames without camera, 348 without radar). A fusion
     detector then has to find people from the radar alone now and then, instead of learning to ignore it
     where the camera suffices; a camera-only detector sees the same black frames.
+
+    doppler_frames: with K > 0 every item also carries ``radar_rd`` float32 [K, D, R], the range-Doppler maps
+    of its radar frame and the K − 1 before (`FusionSession.rd_window`; a horizontal flip leaves them as they
+    are, a dropped radar makes them the floor value).
     """
 
     def __init__(
@@ -274,6 +296,7 @@ class FusionFrames(Dataset):
         seed: int = 0,
         camera_dropout: float = 0.0,
         radar_dropout: float = 0.0,
+        doppler_frames: int = 0,
     ):
         for name, value in (("camera_dropout", camera_dropout), ("radar_dropout", radar_dropout)):
             if not 0.0 <= float(value) < 1.0:
@@ -287,6 +310,14 @@ class FusionFrames(Dataset):
         self.index = [(k, i) for k, s in enumerate(self.sessions) for i in range(len(s))]
         self.augment = augment
         self.camera_dropout, self.radar_dropout = float(camera_dropout), float(radar_dropout)
+        self.doppler_frames = int(doppler_frames)
+        if self.doppler_frames:
+            lacking = [s.name for s in self.sessions if s.rd is None]
+            if lacking:
+                raise ConfigError(
+                    f"{lacking[0]}: no range-Doppler maps, expected them for doppler_frames {self.doppler_frames} "
+                    "(fusion folders carry none: use a student without radar_doppler_frames)"
+                )
         self.rng = np.random.default_rng(seed)
 
     def __len__(self) -> int:
@@ -302,6 +333,7 @@ class FusionFrames(Dataset):
         radar_boxes = s.radar_boxes[i].copy() if s.radar_boxes else np.zeros((0, 4), np.float32)
         points = proj.features.copy()
         pixels = np.column_stack([proj.col, proj.row]).astype(np.int64)
+        rd = s.rd_window(i, self.doppler_frames) if self.doppler_frames else None
         if self.augment and self.rng.random() < 0.5:
             width = image.shape[2]
             image, radar = image[:, :, ::-1], radar[:, :, ::-1]
@@ -314,7 +346,8 @@ class FusionFrames(Dataset):
         elif self.augment and self.radar_dropout and self.rng.random() < self.radar_dropout:
             radar, radar_boxes = np.zeros_like(radar), radar_boxes[:0]
             points, pixels = points[:0], pixels[:0]
-        return {
+            rd = None if rd is None else np.full_like(rd, rd.min())
+        item = {
             "image": torch.from_numpy(np.ascontiguousarray(image)),
             "radar_image": torch.from_numpy(np.ascontiguousarray(radar)),
             "radar_points": torch.from_numpy(points),
@@ -325,12 +358,16 @@ class FusionFrames(Dataset):
             "radar_boxes": torch.from_numpy(radar_boxes),
             "meta": {"session": s.name, "frame": int(s.camera_frame[i]), "group": s.group},
         }
+        if rd is not None:
+            item["radar_rd"] = torch.from_numpy(rd)
+            item["rd_range_m"] = torch.from_numpy(s.rd_range_m.astype(np.float32))
+        return item
 
 
 def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Stacked ``image`` and ``radar_image``; the drawn radar points padded: ``radar_points`` [B, P, 5],
     ``radar_pixels`` [B, P, 2] (col, row), ``radar_mask`` [B, P]; ``radar_boxes``, ``targets`` and ``meta`` as
-    lists (one entry per image)."""
+    lists (one entry per image); with range-Doppler maps also ``radar_rd`` [B, K, D, R] and ``rd_range_m`` [R]."""
     P = max(len(it["radar_points"]) for it in items)
     points = torch.zeros(len(items), P, items[0]["radar_points"].shape[1])
     pixels = torch.zeros(len(items), P, 2, dtype=torch.long)
@@ -338,7 +375,7 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
     for b, it in enumerate(items):
         n = len(it["radar_points"])
         points[b, :n], pixels[b, :n], mask[b, :n] = it["radar_points"], it["radar_pixels"], True
-    return {
+    batch = {
         "image": torch.stack([it["image"] for it in items]),
         "radar_image": torch.stack([it["radar_image"] for it in items]),
         "radar_points": points,
@@ -348,13 +385,18 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "targets": [{"boxes": it["boxes"], "labels": it["labels"], "ignore": it["ignore"]} for it in items],
         "meta": [it["meta"] for it in items],
     }
+    if "radar_rd" in items[0]:
+        batch["radar_rd"] = torch.stack([it["radar_rd"] for it in items])
+        batch["rd_range_m"] = items[0]["rd_range_m"]
+    return batch
 
 
 class FusionDataModule(L.LightningDataModule):
     """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only; val and
     test may be empty);
     batch_size; num_workers: loader processes (0: in the training process); seed: augmentation;
-    camera_dropout, radar_dropout: of the training frames (`FusionFrames`)."""
+    camera_dropout, radar_dropout: of the training frames; doppler_frames: range-Doppler maps per item
+    (`FusionFrames`)."""
 
     def __init__(
         self,
@@ -366,16 +408,22 @@ class FusionDataModule(L.LightningDataModule):
         seed: int = 0,
         camera_dropout: float = 0.0,
         radar_dropout: float = 0.0,
+        doppler_frames: int = 0,
     ):
         super().__init__()
         names = [s.name for s in (*train, *(val or []), *(test or []))]
         if len(set(names)) != len(names):
             raise ConfigError("fusion data: a session is in more than one of train / val / test, expected disjoint")
         self.train_set = FusionFrames(
-            train, augment=True, seed=seed, camera_dropout=camera_dropout, radar_dropout=radar_dropout
+            train,
+            augment=True,
+            seed=seed,
+            camera_dropout=camera_dropout,
+            radar_dropout=radar_dropout,
+            doppler_frames=doppler_frames,
         )
-        self.val_set = FusionFrames(val) if val else None
-        self.test_set = FusionFrames(test) if test else None
+        self.val_set = FusionFrames(val, doppler_frames=doppler_frames) if val else None
+        self.test_set = FusionFrames(test, doppler_frames=doppler_frames) if test else None
         self.batch_size = int(batch_size)
         self.num_workers = int(num_workers)
 

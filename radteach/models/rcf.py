@@ -17,8 +17,10 @@ Using Millimeter-Wave Radar and Vision Sensors", RCF-Faster R-CNN):
 - **a radar feature per proposal** (``radar_features``), camera or radar proposal alike: RoIAlign (7×7, every
   pixel sampled) of the 3-channel radar pseudo-image (depth, radial velocity, SNR; `data.radar_image`) over the
   box, and `box_point_stats` of the radar points whose pixel lies in the box: log(1 + n), whether any, mean and
-  spread of their radial velocity (the spread stands in for micro-Doppler: limbs move faster than the torso;
-  the fusion frames carry no per-frame range-Doppler or micro-Doppler patch), mean range and largest SNR;
+  spread of their radial velocity (limbs move faster than the torso), mean range and largest SNR; and, with
+  ``radar_doppler_frames`` K > 0, the proposal's **micro-Doppler patch** (`box_doppler_patch`): the Doppler
+  profiles of the last K radar frames' range-Doppler maps at the range of its radar points, a short
+  spectrogram of what moves there (the RCF paper's micro-Doppler signatures);
 - **a fusion block** (`RadarRoIFusion`) before the box predictor: ``h + ReLU(W [h; MLP(r)])`` on the box
   head's representation h and the radar feature r.
 
@@ -62,6 +64,8 @@ BACKBONES = ("cspdarknet", "mobilenet_v3")
 STRIDES = (8, 16, 32, 64)
 POINT_STATS = ("log_count", "any", "velocity_mean", "velocity_spread", "range_mean", "snr_max")
 """The radar point statistics of a proposal (`box_point_stats`), in order."""
+DOPPLER_BINS = 32
+"""Doppler bins of a micro-Doppler patch frame (the map's bins max-pooled to this many, whatever the chirp cfg)."""
 IMAGENET_MEAN, IMAGENET_STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
 WEIGHTS_HOW = (
     "download torchvision's https://download.pytorch.org/models/mobilenet_v3_large-8738ca79.pth (ImageNet, for "
@@ -135,6 +139,52 @@ def box_point_stats(
     )
 
 
+@torch.no_grad()
+def box_doppler_patch(
+    boxes: torch.Tensor,
+    points: torch.Tensor,
+    pixels: torch.Tensor,
+    rd: torch.Tensor,
+    range_m: torch.Tensor,
+    gate_m: float,
+    db_scale: float,
+) -> torch.Tensor:
+    """float [N, K·D]: per box the micro-Doppler patch at the mean range of the radar points whose pixel lies in it.
+
+    boxes [N, 4] px; points [P, 5] / pixels [P, 2] of one image's valid points (as `box_point_stats`); rd
+    [K, D, R] that image's last K range-Doppler maps (dB), range_m [R] their range bins. Per box: the maximum
+    over the range bins within ``gate_m`` of the points' mean range, per frame and Doppler bin, minus the frame's
+    median (its noise floor), clipped at 0 and divided by ``db_scale``. A box without points gives zeros.
+    """
+    K, D, R = rd.shape
+    out = boxes.new_zeros(len(boxes), K * D)
+    if len(points) == 0 or len(boxes) == 0:
+        return out
+    col, row = pixels[:, 0].to(boxes.dtype), pixels[:, 1].to(boxes.dtype)
+    inside = (col >= boxes[:, :1]) & (col <= boxes[:, 2:3]) & (row >= boxes[:, 1:2]) & (row <= boxes[:, 3:4])
+    n = inside.sum(dim=1)
+    if not bool((n > 0).any()):
+        return out
+    rng = points[:, :3].to(boxes.dtype).norm(dim=1)
+    r_mean = (inside.to(boxes.dtype) @ rng) / n.clamp_min(1)
+    step = float(range_m[1] - range_m[0]) if R > 1 else 1.0
+    half = max(0, int(round(gate_m / step)))
+    centre = torch.round((r_mean - float(range_m[0])) / step).long()
+    bins = (centre[:, None] + torch.arange(-half, half + 1, device=boxes.device)[None]).clamp(0, R - 1)  # [N, G]
+    floor = rd.flatten(1).median(dim=1).values  # [K]
+    level = ((rd - floor[:, None, None]).clamp_min(0) / db_scale).to(boxes.dtype)  # [K, D, R]
+    patch = level[:, :, bins].amax(dim=-1).permute(2, 0, 1).reshape(len(boxes), K * D)  # [N, K·D]
+    return torch.where((n > 0)[:, None], patch, out)
+
+
+def pooled_doppler_patch(patch: torch.Tensor, frames: int, doppler_bins: int) -> torch.Tensor:
+    """[N, K·D] patches (`box_doppler_patch`, K = ``frames``) → [N, K·doppler_bins], each frame's Doppler
+    profile max-pooled to ``doppler_bins``."""
+    n = len(patch)
+    pooled = F.adaptive_max_pool1d(patch.reshape(n * frames, 1, -1), doppler_bins)
+    return pooled.reshape(n, frames * doppler_bins)
+
+
 class RadarRoIFusion(nn.Module):
     """The RCF-style fusion block of one proposal: ``h + ReLU(W [h; MLP(r)])``.
 
@@ -187,8 +237,10 @@ class FasterRCNNDetector(nn.Module):
     [training, testing] proposals kept per level before NMS / per image after it; rpn_batch_size,
     box_batch_size: anchors / proposals sampled per image for the losses. radar_proposals, radar_features:
     the two radar parts of the RCF-style detector (``radar=True``; at least one). radar_scale: (velocity m/s,
-    range m, SNR dB) divisors of the point statistics. score_thresh, nms_iou, max_det: the detections'
-    defaults (`detect` takes them per call). bn_momentum: of every BatchNorm of the backbone (PyTorch's 0.1;
+    range m, SNR dB) divisors of the point statistics (the SNR one also of the micro-Doppler patch).
+    radar_doppler_frames: K radar frames of each proposal's micro-Doppler patch (0: none; with radar_features),
+    doppler_gate_m: the range gate about the proposal's radar points (m). score_thresh, nms_iou, max_det: the
+    detections' defaults (`detect` takes them per call). bn_momentum: of every BatchNorm of the backbone (PyTorch's 0.1;
     with YOLOX's 0.03 the running statistics lagged so far behind the weights of a detector trained from
     scratch that for the first ~150 steps eval-mode features gave no detection even on the training images).
     """
@@ -207,6 +259,8 @@ class FasterRCNNDetector(nn.Module):
         radar_proposals: bool = True,
         radar_features: bool = True,
         radar_scale: tuple[float, float, float] = (5.0, 15.0, 40.0),
+        radar_doppler_frames: int = 0,
+        doppler_gate_m: float = 0.3,
         anchor_sizes: list[list[float]] | None = None,
         aspect_ratios: tuple[float, ...] = (1.0, 2.0, 3.0),
         rpn_pre_nms_top_n: tuple[int, int] = (1000, 500),
@@ -238,7 +292,16 @@ class FasterRCNNDetector(nn.Module):
         for name, pair in (("rpn_pre_nms_top_n", rpn_pre_nms_top_n), ("rpn_post_nms_top_n", rpn_post_nms_top_n)):
             if len(pair) != 2 or min(int(v) for v in pair) < 1:
                 raise ConfigError(f"student.{name} is {list(pair)}, expected [training, testing] counts >= 1")
+        if int(radar_doppler_frames) < 0 or (int(radar_doppler_frames) and not (radar and radar_features)):
+            raise ConfigError(
+                f"student.radar_doppler_frames is {radar_doppler_frames}, expected 0, or > 0 with radar and "
+                "radar_features true"
+            )
+        if float(doppler_gate_m) <= 0:
+            raise ConfigError(f"student.doppler_gate_m is {doppler_gate_m}, expected a range gate > 0 (m)")
         self.num_classes = int(num_classes)
+        self.doppler_frames = int(radar_doppler_frames)
+        self.doppler_gate_m = float(doppler_gate_m)
         self.radar = bool(radar)
         self.use_radar_proposals = self.radar and bool(radar_proposals)
         self.use_radar_features = self.radar and bool(radar_features)
@@ -282,7 +345,8 @@ class FasterRCNNDetector(nn.Module):
         )
         if self.use_radar_features:
             self.radar_pool = torchvision.ops.RoIAlign(7, spatial_scale=1.0, sampling_ratio=0)  # every pixel
-            self.fusion = RadarRoIFusion(representation, 3 * 7 * 7 + len(POINT_STATS), max(32, representation // 2))
+            radar_in = 3 * 7 * 7 + len(POINT_STATS) + self.doppler_frames * DOPPLER_BINS
+            self.fusion = RadarRoIFusion(representation, radar_in, max(32, representation // 2))
         if weights:
             load_matching(self, weights)
 
@@ -294,6 +358,8 @@ class FasterRCNNDetector(nn.Module):
         if self.use_radar_features:
             shapes.update({"radar_image": (3, -1, -1), "radar_points": (-1, 5), "radar_pixels": (-1, 2)})
             shapes["radar_mask"] = (-1,)
+        if self.doppler_frames:
+            shapes.update({"radar_rd": (self.doppler_frames, -1, -1), "rd_range_m": (-1,)})
         return InputSpec(shapes)
 
     def _check(self, batch: dict[str, Any]) -> None:
@@ -301,6 +367,11 @@ class FasterRCNNDetector(nn.Module):
         if missing:
             raise ConfigError(f"{'rcf' if self.radar else 'faster_rcnn'}: batch lacks {', '.join(missing)}")
         image = batch["image"]
+        if self.doppler_frames and batch["radar_rd"].shape[1] < self.doppler_frames:
+            raise ConfigError(
+                f"rcf: batch radar_rd has {batch['radar_rd'].shape[1]} frames, expected >= radar_doppler_frames "
+                f"({self.doppler_frames})"
+            )
         if self.use_radar_features and batch["radar_image"].shape != image.shape:
             raise ConfigError(
                 f"rcf: batch radar_image is {list(batch['radar_image'].shape)}, expected {list(image.shape)} like image"
@@ -317,14 +388,22 @@ class FasterRCNNDetector(nn.Module):
         return b[((b[:, 2] - b[:, 0]) >= 1) & ((b[:, 3] - b[:, 1]) >= 1)]
 
     def radar_roi_features(self, batch: dict[str, Any], proposals: list[torch.Tensor]) -> torch.Tensor:
-        """float [sum N, 3·7·7 + 6]: per proposal the pooled radar pseudo-image and `box_point_stats`."""
+        """float [sum N, 3·7·7 + 6 (+ K·32)]: per proposal the pooled radar pseudo-image, `box_point_stats`
+        and, with ``radar_doppler_frames`` K, its pooled micro-Doppler patch (`box_doppler_patch`)."""
         radar = batch["radar_image"].float()
         pooled = self.radar_pool(radar, [p.float() for p in proposals]).flatten(1)
         stats = []
         for b, boxes in enumerate(proposals):
             mask = batch["radar_mask"][b].bool()
             points, pixels = batch["radar_points"][b][mask], batch["radar_pixels"][b][mask]
-            stats.append(box_point_stats(boxes.float(), points, pixels, self.radar_scale))
+            parts = [box_point_stats(boxes.float(), points, pixels, self.radar_scale)]
+            if self.doppler_frames:
+                rd = batch["radar_rd"][b, -self.doppler_frames :].float()
+                patch = box_doppler_patch(
+                    boxes.float(), points, pixels, rd, batch["rd_range_m"], self.doppler_gate_m, self.radar_scale[2]
+                )
+                parts.append(pooled_doppler_patch(patch, self.doppler_frames, DOPPLER_BINS))
+            stats.append(torch.cat(parts, dim=1))
         return torch.cat([pooled, torch.cat(stats)], dim=1).to(pooled.dtype)
 
     def _targets(self, batch: dict[str, Any]) -> list[dict[str, torch.Tensor]]:

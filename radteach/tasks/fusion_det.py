@@ -139,6 +139,7 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
     if int(counts.get("train", 0)) < 1 or int(counts.get("test", 0)) < 1:
         raise ConfigError(f"fusion_det.sessions is {counts}, expected train >= 1 and test >= 1 sessions per env")
     fits = any(split != "test" for split in splits)
+    keep_rd = doppler_frames(cfg) > 0
     teacher = build_teacher(cfg.teacher) if label_source(fd) == "teacher" and fits else None
     test_envs = [str(e) for e in fd.envs]
     fit_envs = [str(e) for e in fd.get("train_envs") or test_envs]
@@ -157,7 +158,9 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
         points = dict(
             zip(
                 all_seeds,
-                prepare_points(list(paths.values()), radar_cfg, cache / "frame_points", workers=int(cfg.workers)),
+                prepare_points(
+                    list(paths.values()), radar_cfg, cache / "frame_points", workers=int(cfg.workers), keep_rd=keep_rd
+                ),
                 strict=True,
             )
         )
@@ -188,6 +191,13 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
             label_counts[f"labels/{split}/teacher_precision"] = n["teacher_matched"] / max(n["teacher_boxes"], 1.0)
             label_counts[f"labels/{split}/teacher_recall"] = n["teacher_matched"] / max(n["true_boxes"], 1.0)
     return out, label_counts
+
+
+def doppler_frames(cfg: DictConfig) -> int:
+    """The most radar frames of range-Doppler maps any of ``fusion_det.students`` reads per item (0: none)."""
+    nodes = [OmegaConf.load(config_dir() / "student" / f"{n}.yaml") for n in cfg.fusion_det.students]
+    frames = [node.get("radar_doppler_frames") or 0 for node in nodes]
+    return int(max(frames, default=0))
 
 
 def _student(cfg: DictConfig, name: str, num_classes: int):
@@ -271,6 +281,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
         seed=int(cfg.seed),
         camera_dropout=float(fd.get("camera_dropout") or 0.0),
         radar_dropout=float(fd.get("radar_dropout") or 0.0),
+        doppler_frames=doppler_frames(cfg),
     )
     metrics: dict[str, float] = dict(label_counts)
     for split in SPLITS:
@@ -349,7 +360,7 @@ def figure_from_run(run: Path, extra: list[tuple[str, Path, str]] = ()) -> None:
     systems = {label: load_detector(other, student, n) for label, other, student in extra}
     systems.update({name: load_detector(run, name, n) for name in fd.students})
     figure = fd.get("figure") or OmegaConf.create({"name": "detections.png"})
-    save_figure(systems, FusionFrames(sessions["test"]), run, figure)
+    save_figure(systems, FusionFrames(sessions["test"], doppler_frames=doppler_frames(cfg)), run, figure)
 
 
 def print_table(metrics: dict[str, float], students: list[str], envs: list[str]) -> None:

@@ -146,3 +146,27 @@ def test_camera_and_radar_dropout_blank_one_sensor_of_some_training_frames(prepa
     assert all(it["image"].any() for it in deaf)
     with pytest.raises(ConfigError, match="camera_dropout"):
         FusionFrames([fs], camera_dropout=1.0)
+
+
+def test_range_doppler_windows_end_at_each_frames_radar_frame(prepared):
+    """keep_rd: every radar frame's map is cached (its own cache entry); items carry the last K maps, the
+    session's first repeated before its start; a session without maps is refused."""
+    session, points, targets, root = prepared
+    (rd_path,) = prepare_points([session.path], {}, root / "points", keep_rd=True)
+    with_rd = FramePoints.load(rd_path)
+    assert len(list((root / "points").iterdir())) == 2  # beside the entry without maps
+    cfg = session.radar_cfg
+    assert with_rd.rd.shape == (session.num_radar_frames, cfg.num_loops, cfg.range_fft_size)
+    np.testing.assert_allclose(with_rd.rd_range_m, np.arange(cfg.range_fft_size) * cfg.range_bin_m, rtol=1e-6)
+    np.testing.assert_array_equal(with_rd.points, points.points)  # the same points
+    fs = load_fusion_session(session, with_rd, targets, frame_stride=3)
+    data = FusionFrames([fs], doppler_frames=4)
+    for i in (0, len(fs) - 1):
+        j = int(fs.radar_frame[i])
+        assert abs(with_rd.t[j] - session.camera_times[fs.camera_frame[i]]) <= 0.05
+        want = with_rd.rd[np.clip(np.arange(j - 3, j + 1), 0, None)].astype(np.float32)
+        np.testing.assert_array_equal(data[i]["radar_rd"].numpy(), want)
+    batch = collate_detection([data[0], data[1]])
+    assert batch["radar_rd"].shape == (2, 4, cfg.num_loops, cfg.range_fft_size)
+    with pytest.raises(ConfigError, match="no range-Doppler maps"):
+        FusionFrames([load_fusion_session(session, points, targets)], doppler_frames=4)

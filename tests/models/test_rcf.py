@@ -12,7 +12,7 @@ from omegaconf import OmegaConf
 from student_configs import detector_configs
 
 from radteach.errors import ConfigError, DataFormatError, MissingWeightsError
-from radteach.models.rcf import FasterRCNNDetector, box_point_stats, load_matching
+from radteach.models.rcf import FasterRCNNDetector, box_doppler_patch, box_point_stats, load_matching
 
 CONF = Path(__file__).parents[2] / "conf" / "student"
 H, W = 64, 96
@@ -37,6 +37,8 @@ def _batch(n: int = 2) -> dict:
         "radar_boxes": [torch.tensor([[28.0, 8.0, 52.0, 60.0]])] + [torch.zeros(0, 4)] * (n - 1),
         "targets": [{"boxes": torch.tensor([[30.0, 10.0, 50.0, 58.0]]), "labels": torch.tensor([0])}]
         + [{"boxes": torch.zeros(0, 4), "labels": torch.zeros(0, dtype=torch.long)}] * (n - 1),
+        "radar_rd": torch.rand(n, 8, 16, 20) * 30,  # 8 frames of 16 Doppler x 20 range bins (0.5 m), dB
+        "rd_range_m": torch.arange(20) * 0.5,
     }
 
 
@@ -91,6 +93,37 @@ def test_point_statistics_of_a_box_by_hand():
     # box 2: velocities 1, 3, −4 (mean 0, spread √(26/3)), ranges 5, 13, 1 (mean 19/3), SNR max 30
     expect = [torch.log(torch.tensor(4.0)), 1.0, 0.0, (26 / 3) ** 0.5 / 5, 19 / 3 / 15, 30 / 40]
     torch.testing.assert_close(s[2], torch.tensor([float(v) for v in expect]))
+
+
+def test_micro_doppler_patch_of_a_box_by_hand():
+    """The patch is the Doppler profile at the points' mean range (max over the gate), less each frame's median."""
+    rd = torch.full((2, 4, 10), 5.0)  # 2 frames, 4 Doppler bins, 10 range bins of 0.5 m; floor 5 dB
+    rd[0, 1, 6] = 25.0  # frame 0: a return at 3.0 m, Doppler bin 1
+    rd[1, 3, 5] = 45.0  # frame 1: at 2.5 m, Doppler bin 3 (within the 0.5 m gate of 2.75 m)
+    rd[1, 2, 9] = 45.0  # frame 1: at 4.5 m, outside the gate
+    range_m = torch.arange(10) * 0.5
+    boxes = torch.tensor([[0.0, 0.0, 10.0, 10.0], [20.0, 20.0, 30.0, 30.0]])
+    points = torch.tensor([[0.0, 2.5, 0.0, 1.0, 10.0], [0.0, 3.0, 0.0, 1.0, 10.0]])  # ranges 2.5, 3.0: mean 2.75
+    pixels = torch.tensor([[2, 3], [5, 5]])
+    patch = box_doppler_patch(boxes, points, pixels, rd, range_m, gate_m=0.5, db_scale=40.0).reshape(2, 2, 4)
+    expect = torch.zeros(2, 4)
+    expect[0, 1], expect[1, 3] = 20 / 40, 40 / 40
+    torch.testing.assert_close(patch[0], expect)
+    torch.testing.assert_close(patch[1], torch.zeros(2, 4))  # no point in the box: zeros
+
+
+def test_micro_doppler_patches_need_range_doppler_maps():
+    model = FasterRCNNDetector(radar=True, radar_doppler_frames=8).eval()
+    assert model.input_spec.shapes["radar_rd"] == (8, -1, -1)
+    batch = _batch()
+    batch["radar_rd"] = batch["radar_rd"][:, :4]
+    with pytest.raises(ConfigError, match="radar_rd has 4 frames"):
+        model.detect(batch)
+    del batch["radar_rd"]
+    with pytest.raises(ConfigError, match="batch lacks radar_rd"):
+        model.detect(batch)
+    with pytest.raises(ConfigError, match="radar_doppler_frames"):
+        FasterRCNNDetector(radar=False, radar_doppler_frames=8)
 
 
 def test_a_few_steps_lower_the_loss_of_one_image():
