@@ -194,10 +194,12 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
 
 
 def doppler_frames(cfg: DictConfig) -> int:
-    """The most radar frames of range-Doppler maps any of ``fusion_det.students`` reads per item (0: none)."""
+    """The most radar frames of range-Doppler maps any of ``fusion_det.students`` reads per item (0: none, and
+    always with ``fusion_det.folders``: real fusion folders carry radar points only)."""
+    if cfg.fusion_det.get("folders"):
+        return 0
     nodes = [OmegaConf.load(config_dir() / "student" / f"{n}.yaml") for n in cfg.fusion_det.students]
-    frames = [node.get("radar_doppler_frames") or 0 for node in nodes]
-    return int(max(frames, default=0))
+    return int(max((node.get("radar_doppler_frames") or 0 for node in nodes), default=0))
 
 
 def _student(cfg: DictConfig, name: str, num_classes: int):
@@ -206,6 +208,9 @@ def _student(cfg: DictConfig, name: str, num_classes: int):
     node = OmegaConf.load(config_dir() / "student" / f"{name}.yaml")
     fd = cfg.fusion_det
     overrides = {k: fd[k] for k in ("size", "depth", "width") if fd.get(k) is not None}
+    if (node.get("radar_doppler_frames") or 0) > doppler_frames(cfg):
+        print(f"{name}: fusion folders carry no range-Doppler maps, so its micro-Doppler patch is off")
+        overrides["radar_doppler_frames"] = 0
     return instantiate(OmegaConf.merge(node, overrides), num_classes=num_classes)
 
 

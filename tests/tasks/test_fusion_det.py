@@ -109,6 +109,16 @@ def test_fusion_det_trains_on_fusion_folders_of_real_data(tmp_path):
         assert value == -1 or 0.0 <= value <= 1.0
 
 
+def test_rcf_on_fusion_folders_has_its_micro_doppler_patch_off(tmp_path, capsys):
+    from radteach.tasks.fusion_det import _student, doppler_frames
+
+    cfg = compose("train", ["+exp=fusion_det", "fusion_det.students=[faster_rcnn,rcf]", f"out={tmp_path}"])
+    assert doppler_frames(cfg) == 8 and _student(cfg, "rcf", 1).doppler_frames == 8
+    cfg.fusion_det.folders = {"train": [str(tmp_path)], "test": [str(tmp_path)]}
+    assert doppler_frames(cfg) == 0 and _student(cfg, "rcf", 1).doppler_frames == 0
+    assert "no range-Doppler maps" in capsys.readouterr().out
+
+
 def test_teacher_labels_train_on_normal_light_and_test_in_the_dark(tmp_path):
     metrics = train(
         smoke(
