@@ -2,7 +2,8 @@
 # frame's radar clusters (their 3D extent with a margin, projected through the calibration: fusion_det.radar_proposals)
 # added to the RPN's own, and (2) per proposal a radar feature, RoIAlign of the radar pseudo-image (depth, velocity,
 # SNR) and statistics of the radar points inside the box (count, mean and spread of radial velocity, mean range,
-# largest SNR) and a micro-Doppler patch at the points' range, fused with the image RoI feature (h + ReLU(W [h; MLP(r)])) before the box predictor.
+# largest SNR) and a micro-Doppler patch at the points' range, fused with the image RoI feature
+# (h + ReLU(W [h; MLP(r)])) before the box predictor.
 _target_: radteach.models.rcf.FasterRCNNDetector
 num_classes: 1
 size: cpu

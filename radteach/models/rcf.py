@@ -102,6 +102,12 @@ def mobilenet_fpn() -> nn.Module:
     )
 
 
+def points_in_boxes(boxes: torch.Tensor, pixels: torch.Tensor) -> torch.Tensor:
+    """bool [N, P]: whether point pixel ``pixels[p]`` (col, row) lies in box ``boxes[n]`` (x0, y0, x1, y1 px)."""
+    col, row = pixels[:, 0].to(boxes.dtype), pixels[:, 1].to(boxes.dtype)
+    return (col >= boxes[:, :1]) & (col <= boxes[:, 2:3]) & (row >= boxes[:, 1:2]) & (row <= boxes[:, 3:4])
+
+
 @torch.no_grad()
 def box_point_stats(
     boxes: torch.Tensor, points: torch.Tensor, pixels: torch.Tensor, scale: tuple[float, float, float]
@@ -115,8 +121,7 @@ def box_point_stats(
     v_scale, r_scale, snr_scale = scale
     if len(points) == 0 or len(boxes) == 0:
         return boxes.new_zeros(len(boxes), len(POINT_STATS))
-    col, row = pixels[:, 0].to(boxes.dtype), pixels[:, 1].to(boxes.dtype)
-    inside = (col >= boxes[:, :1]) & (col <= boxes[:, 2:3]) & (row >= boxes[:, 1:2]) & (row <= boxes[:, 3:4])
+    inside = points_in_boxes(boxes, pixels)
     w = inside.to(boxes.dtype)  # [N, P]
     n = w.sum(dim=1)
     nz = n.clamp_min(1.0)
@@ -160,8 +165,7 @@ def box_doppler_patch(
     out = boxes.new_zeros(len(boxes), K * D)
     if len(points) == 0 or len(boxes) == 0:
         return out
-    col, row = pixels[:, 0].to(boxes.dtype), pixels[:, 1].to(boxes.dtype)
-    inside = (col >= boxes[:, :1]) & (col <= boxes[:, 2:3]) & (row >= boxes[:, 1:2]) & (row <= boxes[:, 3:4])
+    inside = points_in_boxes(boxes, pixels)
     n = inside.sum(dim=1)
     if not bool((n > 0).any()):
         return out

@@ -113,7 +113,7 @@ class StaticMap:
     def __init__(self, tau_s: float, frame_period_s: float):
         self.tau_s = float(tau_s)
         self.frame_period_s = float(frame_period_s)
-        self.total: np.ndarray | None = None
+        self.total: np.ndarray | float = 0.0
         self.weight = 0.0
         self.last_t: float | None = None
 
@@ -123,11 +123,7 @@ class StaticMap:
         dt = t - self.last_t if self.last_t is not None and t > self.last_t else self.frame_period_s
         self.last_t = t
         keep = float(np.exp(-dt / self.tau_s))
-        if self.total is None:
-            spec -= mean
-            self.total, self.weight = mean * (1 - keep), 1 - keep
-            return spec
-        spec -= self.total / self.weight
+        spec -= self.total / self.weight if self.weight else mean
         self.total = keep * self.total + (1 - keep) * mean
         self.weight = keep * self.weight + (1 - keep)
         return spec

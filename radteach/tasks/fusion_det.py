@@ -208,7 +208,7 @@ def _student(cfg: DictConfig, name: str, num_classes: int):
     node = OmegaConf.load(config_dir() / "student" / f"{name}.yaml")
     fd = cfg.fusion_det
     overrides = {k: fd[k] for k in ("size", "depth", "width") if fd.get(k) is not None}
-    if (node.get("radar_doppler_frames") or 0) > doppler_frames(cfg):
+    if fd.get("folders") and node.get("radar_doppler_frames"):
         print(f"{name}: fusion folders carry no range-Doppler maps, so its micro-Doppler patch is off")
         overrides["radar_doppler_frames"] = 0
     return instantiate(OmegaConf.merge(node, overrides), num_classes=num_classes)
