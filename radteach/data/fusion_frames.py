@@ -274,6 +274,31 @@ def load_fusion_folder(
     return out.session(folder.root.name, folder.root.name if group is None else group)
 
 
+def without_people(
+    proj: ProjectedPoints, radar_boxes: np.ndarray, people: np.ndarray
+) -> tuple[ProjectedPoints, np.ndarray]:
+    """``proj`` without the points whose pixel lies in one of the boxes ``people`` [k, 4] (x0, y0, x1, y1 px),
+    and ``radar_boxes`` without those whose centre does."""
+    if not len(people):
+        return proj, radar_boxes
+
+    def inside(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        b = people[None]
+        return (
+            (x[:, None] >= b[..., 0])
+            & (x[:, None] <= b[..., 2])
+            & (y[:, None] >= b[..., 1])
+            & (y[:, None] <= b[..., 3])
+        ).any(axis=1)
+
+    keep = ~inside(proj.col.astype(np.float32), proj.row.astype(np.float32))
+    centre = (radar_boxes[:, :2] + radar_boxes[:, 2:]) / 2
+    kept = ProjectedPoints(
+        proj.col[keep], proj.row[keep], proj.values[keep], proj.features[keep], proj.behind, proj.outside
+    )
+    return kept, radar_boxes[~inside(centre[:, 0], centre[:, 1])]
+
+
 class FusionFrames(Dataset):
     """All frames of ``sessions`` (same image size); ``augment``: a horizontal flip of half the items
     (camera image, radar image and boxes together), drawn from a generator seeded with ``seed``.
@@ -283,6 +308,11 @@ class FusionFrames(Dataset):
     boxes), as in the RCF paper's training mix (1,617 frames without camera, 348 without radar). A fusion
     detector then has to find people from the radar alone now and then, instead of learning to ignore it
     where the camera suffices; a camera-only detector sees the same black frames.
+
+    person_radar_dropout (training only, with ``augment``): the share of person boxes whose radar points
+    (and the radar boxes centred in them) are removed, a person the radar misses while it sees the rest (still
+    long enough to fade into the static map, occluded, out of the beam): otherwise every training person has
+    points and a fusion detector learns to need them (experiments/fusion_tables.md, run 11).
 
     doppler_frames: with K > 0 every item also carries ``radar_rd`` float32 [K, D, R], the range-Doppler maps
     of its radar frame and the K − 1 before (`FusionSession.rd_window`; a horizontal flip leaves them as they
@@ -297,8 +327,10 @@ class FusionFrames(Dataset):
         camera_dropout: float = 0.0,
         radar_dropout: float = 0.0,
         doppler_frames: int = 0,
+        person_radar_dropout: float = 0.0,
     ):
-        for name, value in (("camera_dropout", camera_dropout), ("radar_dropout", radar_dropout)):
+        shares = (camera_dropout, radar_dropout, person_radar_dropout)
+        for name, value in zip(("camera_dropout", "radar_dropout", "person_radar_dropout"), shares, strict=True):
             if not 0.0 <= float(value) < 1.0:
                 raise ConfigError(f"fusion_det.{name} is {value!r}, expected a share in [0, 1)")
         if not sessions:
@@ -310,6 +342,7 @@ class FusionFrames(Dataset):
         self.index = [(k, i) for k, s in enumerate(self.sessions) for i in range(len(s))]
         self.augment = augment
         self.camera_dropout, self.radar_dropout = float(camera_dropout), float(radar_dropout)
+        self.person_radar_dropout = float(person_radar_dropout)
         self.doppler_frames = int(doppler_frames)
         if self.doppler_frames:
             lacking = [s.name for s in self.sessions if s.rd is None]
@@ -328,9 +361,12 @@ class FusionFrames(Dataset):
         s = self.sessions[k]
         image = s.frames[i][..., ::-1].transpose(2, 0, 1).astype(np.float32) / 255.0  # BGR → RGB, [3, H, W]
         proj = s.radar[i]
-        radar = s.imager.draw(proj)
         boxes = s.boxes[i].copy()
         radar_boxes = s.radar_boxes[i].copy() if s.radar_boxes else np.zeros((0, 4), np.float32)
+        if self.augment and self.person_radar_dropout:
+            missed = boxes[~s.ignore[i]][self.rng.random(int((~s.ignore[i]).sum())) < self.person_radar_dropout]
+            proj, radar_boxes = without_people(proj, radar_boxes, missed)
+        radar = s.imager.draw(proj)
         points = proj.features.copy()
         pixels = np.column_stack([proj.col, proj.row]).astype(np.int64)
         rd = s.rd_window(i, self.doppler_frames) if self.doppler_frames else None
@@ -395,8 +431,8 @@ class FusionDataModule(L.LightningDataModule):
     """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only; val and
     test may be empty);
     batch_size; num_workers: loader processes (0: in the training process); seed: augmentation;
-    camera_dropout, radar_dropout: of the training frames; doppler_frames: range-Doppler maps per item
-    (`FusionFrames`)."""
+    camera_dropout, radar_dropout: of the training frames; person_radar_dropout: of the training person boxes;
+    doppler_frames: range-Doppler maps per item (`FusionFrames`)."""
 
     def __init__(
         self,
@@ -409,6 +445,7 @@ class FusionDataModule(L.LightningDataModule):
         camera_dropout: float = 0.0,
         radar_dropout: float = 0.0,
         doppler_frames: int = 0,
+        person_radar_dropout: float = 0.0,
     ):
         super().__init__()
         names = [s.name for s in (*train, *(val or []), *(test or []))]
@@ -421,6 +458,7 @@ class FusionDataModule(L.LightningDataModule):
             camera_dropout=camera_dropout,
             radar_dropout=radar_dropout,
             doppler_frames=doppler_frames,
+            person_radar_dropout=person_radar_dropout,
         )
         self.val_set = FusionFrames(val, doppler_frames=doppler_frames) if val else None
         self.test_set = FusionFrames(test, doppler_frames=doppler_frames) if test else None

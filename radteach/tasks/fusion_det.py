@@ -287,6 +287,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
         camera_dropout=float(fd.get("camera_dropout") or 0.0),
         radar_dropout=float(fd.get("radar_dropout") or 0.0),
         doppler_frames=doppler_frames(cfg),
+        person_radar_dropout=float(fd.get("person_radar_dropout") or 0.0),
     )
     metrics: dict[str, float] = dict(label_counts)
     for split in SPLITS:

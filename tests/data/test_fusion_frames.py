@@ -15,8 +15,9 @@ from radteach.data.fusion_frames import (
     FusionFrames,
     collate_detection,
     load_fusion_session,
+    without_people,
 )
-from radteach.data.radar_image import RadarImageSettings
+from radteach.data.radar_image import ProjectedPoints, RadarImageSettings
 from radteach.errors import ConfigError, DataFormatError
 from radteach.io.session import load_ground_truth, load_session
 from radteach.radar.frame_points import FramePoints
@@ -146,6 +147,40 @@ def test_camera_and_radar_dropout_blank_one_sensor_of_some_training_frames(prepa
     assert all(it["image"].any() for it in deaf)
     with pytest.raises(ConfigError, match="camera_dropout"):
         FusionFrames([fs], camera_dropout=1.0)
+
+
+def test_without_people_removes_the_points_and_radar_boxes_inside_given_boxes():
+    proj = ProjectedPoints(np.array([5, 50, 100]), np.array([5, 50, 100]), np.ones((3, 3), np.float32))
+    radar_boxes = np.array([[40, 40, 60, 60], [0, 0, 10, 10]], np.float32)  # centres (50, 50) and (5, 5)
+    kept, boxes = without_people(proj, radar_boxes, np.array([[45, 45, 55, 55]], np.float32))
+    assert kept.col.tolist() == [5, 100] and len(kept.values) == len(kept.features) == 2
+    assert boxes.tolist() == [[0, 0, 10, 10]]
+    same, all_boxes = without_people(proj, radar_boxes, np.zeros((0, 4), np.float32))
+    assert same is proj and all_boxes is radar_boxes
+
+
+def test_person_radar_dropout_removes_the_radar_of_some_people_only(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets)
+    plain, dropped = FusionFrames([fs]), FusionFrames([fs], augment=True, seed=1, person_radar_dropout=0.5)
+
+    def inside(item):  # radar points inside the item's person boxes
+        px = item["radar_pixels"]
+        return sum(
+            int(((px[:, 0] >= b[0]) & (px[:, 0] <= b[2]) & (px[:, 1] >= b[1]) & (px[:, 1] <= b[3])).sum())
+            for b in item["boxes"]
+        )
+
+    fewer = same = 0
+    for k in range(len(plain)):
+        a, b = plain[k], dropped[k]
+        assert len(b["boxes"]) == len(a["boxes"]) and b["image"].shape == a["image"].shape  # the people stay
+        assert len(b["radar_points"]) <= len(a["radar_points"])
+        fewer += inside(b) < inside(a)
+        same += len(b["radar_points"]) == len(a["radar_points"])
+    assert fewer > 0 and same > 0  # some people lose their points, not all
+    with pytest.raises(ConfigError, match="person_radar_dropout"):
+        FusionFrames([fs], person_radar_dropout=1.0)
 
 
 def test_range_doppler_windows_end_at_each_frames_radar_frame(prepared):
