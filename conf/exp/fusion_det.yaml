@@ -39,7 +39,7 @@ fusion_det:
   camera_dropout: 0.0        # share of training frames with a black camera image (RCF paper: camera-disabled frames)
   radar_dropout: 0.0         # share of training frames with no radar
   person_radar_dropout: 0.0  # share of training person boxes whose radar points are removed (a person the radar
-                             # misses: still, faded into the static map; experiments/fusion_tables.md, run 12)
+                             # misses: still, faded into the static map; experiments/fusion_tables.md, run 13)
   num_workers: 0
   radar_image:               # radteach.data.radar_image.RadarImageSettings
     radius_px: 4

@@ -312,7 +312,7 @@ class FusionFrames(Dataset):
     person_radar_dropout (training only, with ``augment``): the share of person boxes whose radar points
     (and the radar boxes centred in them) are removed, a person the radar misses while it sees the rest (still
     long enough to fade into the static map, occluded, out of the beam): otherwise every training person has
-    points and a fusion detector learns to need them (experiments/fusion_tables.md, run 11).
+    points and a fusion detector learns to need them (experiments/fusion_tables.md, runs 11 and 13).
 
     doppler_frames: with K > 0 every item also carries ``radar_rd`` float32 [K, D, R], the range-Doppler maps
     of its radar frame and the K − 1 before (`FusionSession.rd_window`; a horizontal flip leaves them as they
