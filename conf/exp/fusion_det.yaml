@@ -1,6 +1,6 @@
 # @package _global_
 # Camera-only YOLOX against RV-YOLOX (camera + radar pseudo-image) on simulated sessions in the four environments.
-# `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=12]`
+# `python -m radteach train +exp=fusion_det [fusion_det.size=s trainer=gpu] [fusion_det.sessions.train=24]`
 # `... "fusion_det.students=[faster_rcnn,rcf]"`: camera-only Faster R-CNN against the RCF-style detector (radar
 # cluster boxes as extra proposals, a radar feature fused per proposal), trained and tested on the same frames.
 # Trains both students identically on the mix of environments (ground-truth person boxes), tests each once on
@@ -27,11 +27,11 @@ fusion_det:
   width: null
   sessions:                  # per environment; seeds first_seed .. in the order train, val, test
     first_seed: 0
-    train: 6                 # a seed fixes the scene's people for all four environments: 6 training scenes (1-3
-                             # people) instead of 3, at the same frame budget (frame_stride 4), so a test scene with
-                             # more people than every training one is less likely (experiments/fusion_tables.md, run 6)
-    val: 1
-    test: 2
+    train: 12                # a seed fixes the scene's people for all four environments: 12 training scenes of 10 s
+                             # (1-3 people each), 2 validation and 4 test scenes, the frames and disk of 6 / 1 / 2
+                             # scenes of 20 s, so one scene decides less (experiments/fusion_tables.md, runs 11, 14)
+    val: 2
+    test: 4
   folders: null              # real data instead of simulation: {train: [DIR, ...], val: [...], test: [...]},
                              # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
   frame_stride: 4            # every 4th camera frame (3.75 Hz): neighbouring frames are nearly the same image
@@ -65,7 +65,7 @@ fusion_det:
     max_det: 100
     loss: {}                 # radteach.systems.yolox_loss.YoloxLossSettings (the YOLOX family only)
 sim:
-  duration_s: 20.0
+  duration_s: 10.0           # short scenes: more of them for the same frames (fusion_det.sessions)
 radar:
   clutter_removal: false     # keep zero-Doppler returns: a person standing or lying still is one (with removal only
                              # ~40 % of person boxes have a radar point; without, all: experiments/fusion_tables.md)
