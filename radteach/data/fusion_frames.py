@@ -329,8 +329,12 @@ class FusionFrames(Dataset):
         doppler_frames: int = 0,
         person_radar_dropout: float = 0.0,
     ):
-        shares = (camera_dropout, radar_dropout, person_radar_dropout)
-        for name, value in zip(("camera_dropout", "radar_dropout", "person_radar_dropout"), shares, strict=True):
+        shares = {
+            "camera_dropout": camera_dropout,
+            "radar_dropout": radar_dropout,
+            "person_radar_dropout": person_radar_dropout,
+        }
+        for name, value in shares.items():
             if not 0.0 <= float(value) < 1.0:
                 raise ConfigError(f"fusion_det.{name} is {value!r}, expected a share in [0, 1)")
         if not sessions:
