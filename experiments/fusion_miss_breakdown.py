@@ -18,24 +18,17 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from radteach.data.fusion_frames import FusionFrames
+from radteach.data.fusion_frames import FusionFrames, points_in_boxes
 from radteach.eval.detection_figure import detect_items
+from radteach.eval.teacher_metrics import box_iou
 from radteach.tasks.fusion_det import SPLITS, _load_sessions, doppler_frames, load_detector
 
 MIN_SCORE, MIN_IOU = 0.3, 0.5
 
 
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """[len(a), len(b)] IoU of x0, y0, x1, y1 boxes."""
-    lo, hi = np.maximum(a[:, None, :2], b[None, :, :2]), np.minimum(a[:, None, 2:], b[None, :, 2:])
-    inter = np.prod(np.clip(hi - lo, 0, None), axis=2)
-    area = lambda z: np.prod(z[:, 2:] - z[:, :2], axis=1)  # noqa: E731
-    return inter / (area(a)[:, None] + area(b)[None, :] - inter)
-
-
-def points_inside(boxes: np.ndarray, col: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Radar points (pixel col, row) inside each box."""
-    return np.array([((col >= b[0]) & (col <= b[2]) & (row >= b[1]) & (row <= b[3])).sum() for b in boxes], int)
+def points_inside(boxes: np.ndarray, radar) -> np.ndarray:
+    """Radar points (`ProjectedPoints`) inside each box."""
+    return points_in_boxes(boxes, radar.col, radar.row).sum(axis=1)
 
 
 def detections(run: Path, student: str, dataset: FusionFrames, batch: int = 16) -> list[np.ndarray]:
@@ -49,19 +42,20 @@ def detections(run: Path, student: str, dataset: FusionFrames, batch: int = 16) 
 
 
 def session_rows(dataset: FusionFrames, dets: dict[str, list[np.ndarray]]) -> dict[str, dict[str, list]]:
-    """Per session: box heights, radar points in each box, each detector's best IoU per box and its false
-    positives."""
-    out: dict[str, dict[str, list]] = {}
+    """Per session: box heights, radar points in each box, each detector's best IoU per box, and the count of its
+    false positives (``fp_<tag>``)."""
+    out: dict[str, dict] = {}
     for n, (k, i) in enumerate(dataset.index):
         s = dataset.sessions[k]
         truth = s.boxes[i][~s.ignore[i]]
-        row = out.setdefault(s.name, {"h": [], "pts": [], **{t: [] for t in dets}, **{f"fp_{t}": [0] for t in dets}})
+        row = out.setdefault(s.name, {"h": [], "pts": [], **{t: [] for t in dets}, **{f"fp_{t}": 0 for t in dets}})
         row["h"] += list(truth[:, 3] - truth[:, 1])
-        row["pts"] += list(points_inside(truth, s.radar[i].col, s.radar[i].row))
+        row["pts"] += list(points_inside(truth, s.radar[i]))
         for tag, per_item in dets.items():
-            iou = box_iou(truth, per_item[n]) if len(truth) and len(per_item[n]) else np.zeros((len(truth), 0))
-            row[tag] += list(iou.max(axis=1) if iou.shape[1] else np.zeros(len(truth)))
-            row[f"fp_{tag}"][0] += int((iou.max(axis=0) < MIN_IOU).sum() if len(truth) else len(per_item[n]))
+            iou = np.zeros((len(truth) + 1, len(per_item[n]) + 1))  # a zero row and column: max of nothing is 0
+            iou[:-1, :-1] = box_iou(truth, per_item[n])
+            row[tag] += list(iou[:-1].max(axis=1))
+            row[f"fp_{tag}"] += int((iou[:, :-1].max(axis=0) < MIN_IOU).sum())
     return out
 
 
@@ -76,21 +70,20 @@ def print_sessions(rows: dict[str, dict[str, list]], fusion: str, camera: str) -
         print(
             f"| {name} | {len(pts)} | {(pts == 0).mean():.3f} | {np.median(r['h']):.0f} | {cam.mean():.3f} "
             f"| {fus.mean():.3f} | {(cam & ~fus).sum()} | {(fus & ~cam).sum()} "
-            f"| {r['fp_cam'][0]} / {r['fp_fus'][0]} |"
+            f"| {r['fp_cam']} / {r['fp_fus']} |"
         )
 
 
-def split_coverage(cfg) -> None:
+def split_coverage(sessions: dict[str, list]) -> None:
     print("\n| split | sessions | person boxes | without a radar point |\n|---|---:|---:|---:|")
     for split in SPLITS:
-        sessions = _load_sessions(cfg, (split,))[0][split]
         pts = [
             n
-            for s in sessions
+            for s in sessions[split]
             for i in range(len(s))
-            for n in points_inside(s.boxes[i][~s.ignore[i]], s.radar[i].col, s.radar[i].row)
+            for n in points_inside(s.boxes[i][~s.ignore[i]], s.radar[i])
         ]
-        print(f"| {split} | {len(sessions)} | {len(pts)} | {np.mean(np.array(pts) == 0) if pts else 0:.3f} |")
+        print(f"| {split} | {len(sessions[split])} | {len(pts)} | {np.mean(np.array(pts) == 0) if pts else 0:.3f} |")
 
 
 def main(argv: list[str]) -> None:
@@ -100,10 +93,11 @@ def main(argv: list[str]) -> None:
     fusion, camera = argv[2:4] if len(argv) == 4 else ("rv_yolox", "yolox")
     torch.set_num_threads(1)
     cfg = OmegaConf.load(fusion_run / "config.yaml")
-    dataset = FusionFrames(_load_sessions(cfg, ("test",))[0]["test"], doppler_frames=doppler_frames(cfg))
+    sessions = _load_sessions(cfg)[0]  # every split once: the test split for detection, all for the coverage
+    dataset = FusionFrames(sessions["test"], doppler_frames=doppler_frames(cfg))
     dets = {"fus": detections(fusion_run, fusion, dataset), "cam": detections(camera_run, camera, dataset)}
     print_sessions(session_rows(dataset, dets), fusion, camera)
-    split_coverage(cfg)
+    split_coverage(sessions)
 
 
 if __name__ == "__main__":

@@ -274,6 +274,13 @@ def load_fusion_folder(
     return out.session(folder.root.name, folder.root.name if group is None else group)
 
 
+def points_in_boxes(boxes: np.ndarray, col: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """bool [k, n]: whether point ``(col[j], row[j])`` (px) lies in box ``boxes[i]`` (x0, y0, x1, y1 px)."""
+    b = np.asarray(boxes, np.float32).reshape(-1, 4)[:, :, None]
+    x, y = np.asarray(col, np.float32)[None], np.asarray(row, np.float32)[None]
+    return (x >= b[:, 0]) & (x <= b[:, 2]) & (y >= b[:, 1]) & (y <= b[:, 3])
+
+
 def without_people(
     proj: ProjectedPoints, radar_boxes: np.ndarray, people: np.ndarray
 ) -> tuple[ProjectedPoints, np.ndarray]:
@@ -281,22 +288,12 @@ def without_people(
     and ``radar_boxes`` without those whose centre does."""
     if not len(people):
         return proj, radar_boxes
-
-    def inside(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        b = people[None]
-        return (
-            (x[:, None] >= b[..., 0])
-            & (x[:, None] <= b[..., 2])
-            & (y[:, None] >= b[..., 1])
-            & (y[:, None] <= b[..., 3])
-        ).any(axis=1)
-
-    keep = ~inside(proj.col.astype(np.float32), proj.row.astype(np.float32))
+    keep = ~points_in_boxes(people, proj.col, proj.row).any(axis=0)
     centre = (radar_boxes[:, :2] + radar_boxes[:, 2:]) / 2
     kept = ProjectedPoints(
         proj.col[keep], proj.row[keep], proj.values[keep], proj.features[keep], proj.behind, proj.outside
     )
-    return kept, radar_boxes[~inside(centre[:, 0], centre[:, 1])]
+    return kept, radar_boxes[~points_in_boxes(people, centre[:, 0], centre[:, 1]).any(axis=0)]
 
 
 class FusionFrames(Dataset):
@@ -368,7 +365,8 @@ class FusionFrames(Dataset):
         boxes = s.boxes[i].copy()
         radar_boxes = s.radar_boxes[i].copy() if s.radar_boxes else np.zeros((0, 4), np.float32)
         if self.augment and self.person_radar_dropout:
-            missed = boxes[~s.ignore[i]][self.rng.random(int((~s.ignore[i]).sum())) < self.person_radar_dropout]
+            people = boxes[~s.ignore[i]]
+            missed = people[self.rng.random(len(people)) < self.person_radar_dropout]
             proj, radar_boxes = without_people(proj, radar_boxes, missed)
         radar = s.imager.draw(proj)
         points = proj.features.copy()
