@@ -9,7 +9,8 @@ Per frame it computes, without parameters, the statistics a gradient-boosting mo
 (:data:`FRAME_STATS`: point count, centroid relative to the window's centroid, spread and extent in x, y,
 z, velocity mean / std / min / max, intensity mean / std); a PointNet branch (``point_encoder=True``)
 adds learnt max- and mean-pooled point features. A residual stack of dilated 1D convolutions mixes the
-frames; its output is pooled over time (mean and max, optionally attention), and the head also sees
+frames; its output is pooled over time (mean and max, optionally attention; with ``centre_frames`` also
+the mean over the middle frames, whose row carries a labelled window's label), and the head also sees
 the window's summary (:func:`window_summary`: each frame statistic's mean, std, min and max over the
 window, the window centroid, and FFT magnitudes of chosen frame-statistic series, ``fft_stats``: by default
 the centroid height and the mean velocity), so
@@ -155,7 +156,9 @@ class PointStatsTcn(nn.Module):
     and max pooling; fft_bins / fft_stats: the summary's spectrum bins per series and the `FRAME_STATS`
     series they are taken of; intensity_db: (mean, std) in dB used to standardise intensities; track_speed: read
     ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none);
-    micro_doppler: read ``batch["spec"]`` (``doppler_bins`` velocity bins) as per-frame Doppler profiles.
+    micro_doppler: read ``batch["spec"]`` (``doppler_bins`` velocity bins) as per-frame Doppler profiles;
+    centre_frames: also give the head the TCN output averaged over this many middle frames (0: off), so a
+    window where the activity changes is read where its label is, not only pooled over all its frames.
     """
 
     def __init__(
@@ -175,12 +178,16 @@ class PointStatsTcn(nn.Module):
         track_speed: bool = False,
         micro_doppler: bool = False,
         doppler_bins: int = 64,
+        centre_frames: int = 0,
     ):
         super().__init__()
         if in_features != 5:
             raise ValueError(f"in_features is {in_features}, expected 5 (x, y, z, velocity, intensity)")
         if kernel % 2 != 1 or kernel < 1:
             raise ValueError(f"kernel is {kernel}, expected an odd number >= 1")
+        if centre_frames < 0:
+            raise ValueError(f"centre_frames is {centre_frames}, expected 0 (off) or more frames")
+        self.centre_frames = int(centre_frames)
         self.track_speed = bool(track_speed)
         shapes: dict[str, tuple[int, ...]] = {"points": (-1, -1, in_features), "mask": (-1, -1)}
         if self.track_speed:
@@ -208,7 +215,7 @@ class PointStatsTcn(nn.Module):
         self.frame_proj = nn.Sequential(nn.Linear(frame_in, d), nn.LayerNorm(d), nn.GELU())
         self.temporal = nn.Sequential(*[_TemporalBlock(d, kernel, 2**i, dropout) for i in range(depth)])
         self.attention = nn.Linear(d, 1) if attention else None
-        pooled = (3 if attention else 2) * d
+        pooled = (2 + int(attention) + int(self.centre_frames > 0)) * d
         summary_dim = 4 * n_stats + 3 + len(self.fft_stats) * self.fft_bins if self.use_summary else 0
         self.summary_norm = nn.BatchNorm1d(summary_dim) if self.use_summary else None
         self.head = nn.Sequential(
@@ -243,6 +250,9 @@ class PointStatsTcn(nn.Module):
         pooled = [z.mean(dim=1), z.amax(dim=1)]
         if self.attention is not None:
             pooled.append((torch.softmax(self.attention(z), dim=1) * z).sum(dim=1))
+        if self.centre_frames:
+            start = max(0, t // 2 - self.centre_frames // 2)
+            pooled.append(z[:, start : start + self.centre_frames].mean(dim=1))
         if self.summary_norm is not None:
             pooled.append(self.summary_norm(window_summary(stats, centre, self.fft_bins, self.fft_stats)))
         return self.head(torch.cat(pooled, dim=-1))

@@ -385,6 +385,15 @@ def test_camera_timestamp_count_must_match_the_video(tmp_path):
     assert first_problem(root).startswith(f"{root}/camera/frame_times.csv: 5 timestamps, expected 6 (the video")
 
 
+@pytest.mark.parametrize("content", [b"", b"not a video at all" * 50], ids=["empty", "garbage"])
+def test_an_empty_or_unreadable_video_is_a_clear_error(tmp_path, content):
+    root = make_session(tmp_path / "s")
+    (root / "camera" / "video.avi").write_bytes(content)
+    assert first_problem(root).startswith(f"{root}/camera/video.avi: OpenCV cannot open it as a video")
+    with pytest.raises(DataFormatError, match="video.avi: OpenCV cannot open it as a video"):
+        S.load_session(root)
+
+
 def test_camera_timestamp_count_must_match_the_images(tmp_path):
     root = make_session(tmp_path / "s", images=True, camera_times=camera_csv_times(7))
     assert "camera/frame_times.csv: 7 timestamps, expected 6 (the images in the folder" in first_problem(root)

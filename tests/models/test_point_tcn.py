@@ -98,6 +98,7 @@ OPTIONS = [
     {"depth": 1, "kernel": 3},
     {"track_speed": True},
     {"track_speed": True, "micro_doppler": True, "doppler_bins": 16},
+    {"centre_frames": 3},
 ]
 
 
@@ -165,3 +166,20 @@ def test_bad_options_are_refused():
         PointStatsTcn(num_classes=5, kernel=4)
     with pytest.raises(ValueError, match="in_features"):
         PointStatsTcn(num_classes=5, in_features=3)
+    with pytest.raises(ValueError, match="centre_frames"):
+        PointStatsTcn(num_classes=5, centre_frames=-1)
+
+
+def test_the_centre_readout_is_the_mean_of_the_middle_frames():
+    torch.manual_seed(4)
+    model = PointStatsTcn(num_classes=4, width=8, centre_frames=3, summary=False).eval()
+    batch = model.input_spec.dummy_batch(2, free=(9, 6))
+    seen = {}
+    model.temporal.register_forward_hook(lambda _m, _i, out: seen.update(z=out.transpose(1, 2)))
+    model.head[1].register_forward_hook(lambda _m, inputs, _o: seen.update(head_in=inputs[0]))
+    with torch.no_grad():
+        model(batch)
+    d = 16
+    z = seen["z"]  # [B, T = 9, d]: the middle three frames are 3, 4 and 5
+    torch.testing.assert_close(seen["head_in"][:, :d], z.mean(dim=1))
+    torch.testing.assert_close(seen["head_in"][:, 2 * d : 3 * d], (z[:, 3] + z[:, 4] + z[:, 5]) / 3)
