@@ -36,7 +36,10 @@ class ClassificationSystem(L.LightningModule):
     weighted by ``batch["weight"]`` (teacher confidence) when the batch has it; target: ``hard`` (cross-entropy
     with ``batch["label"]``) or ``soft`` (cross-entropy with the teacher's probabilities ``batch["prob"]``
     ``[B, C]``, i.e. ``−Σ_c p_c log softmax(logits)_c``; validation and test always score ``label``);
-    scheduler_interval: ``step`` for schedules defined over optimiser steps (OneCycleLR), else ``epoch``."""
+    scheduler_interval: ``step`` for schedules defined over optimiser steps (OneCycleLR), else ``epoch``;
+    gce_q: 0 trains with cross-entropy; q in (0, 1] with the generalised cross-entropy
+    ``Σ_c t_c (1 − softmax_c^q) / q`` (Zhang & Sabuncu, NeurIPS 2018), which bounds the loss of a sample the
+    network disagrees with, so wrong teacher labels pull less (q → 0 is cross-entropy, q = 1 the MAE)."""
 
     def __init__(
         self,
@@ -49,10 +52,14 @@ class ClassificationSystem(L.LightningModule):
         use_weights: bool = True,
         scheduler_interval: str = "epoch",
         target: str = "hard",
+        gce_q: float = 0.0,
     ):
         super().__init__()
         if target not in ("hard", "soft"):
             raise ConfigError(f"system.target is '{target}', expected hard or soft")
+        if not 0.0 <= gce_q <= 1.0:
+            raise ConfigError(f"system.gce_q is {gce_q}, expected 0 (cross-entropy) or a value in (0, 1]")
+        self.gce_q = float(gce_q)
         self.target = target
         self.model = model
         self.class_names = list(class_names)
@@ -64,14 +71,18 @@ class ClassificationSystem(L.LightningModule):
         self.label_smoothing = label_smoothing
         self.use_weights = use_weights
         n = len(self.class_names)
-        self.metrics = nn.ModuleDict({
-            stage: nn.ModuleDict({
-                "acc": MulticlassAccuracy(n, average="micro"),
-                "f1": MulticlassF1Score(n, average=None),
-                "confusion": MulticlassConfusionMatrix(n),
-            })
-            for stage in ("val", "test")
-        })
+        self.metrics = nn.ModuleDict(
+            {
+                stage: nn.ModuleDict(
+                    {
+                        "acc": MulticlassAccuracy(n, average="micro"),
+                        "f1": MulticlassF1Score(n, average=None),
+                        "confusion": MulticlassConfusionMatrix(n),
+                    }
+                )
+                for stage in ("val", "test")
+            }
+        )
         self._file_votes: dict[str, list[int]] = defaultdict(list)
         self._file_label: dict[str, int] = {}
         self.file_accuracy: float | None = None
@@ -87,12 +98,20 @@ class ClassificationSystem(L.LightningModule):
     def _loss(self, logits: torch.Tensor, batch: dict[str, Any]) -> torch.Tensor:
         if self.target == "soft":
             if "prob" not in batch:
-                raise ConfigError("system.target is soft but the batch has no 'prob', expected the teacher's "
-                                  "class probabilities [B, classes] from the data")
+                raise ConfigError(
+                    "system.target is soft but the batch has no 'prob', expected the teacher's "
+                    "class probabilities [B, classes] from the data"
+                )
             target = batch["prob"].to(logits.dtype)
         else:
             target = batch["label"]
-        loss = nn.functional.cross_entropy(logits, target, reduction="none", label_smoothing=self.label_smoothing)
+        if self.gce_q:
+            n = logits.shape[1]
+            dist = target if target.dim() == 2 else nn.functional.one_hot(target, n).to(logits.dtype)
+            dist = dist * (1 - self.label_smoothing) + self.label_smoothing / n
+            loss = (dist * (1 - logits.softmax(dim=1) ** self.gce_q)).sum(dim=1) / self.gce_q
+        else:
+            loss = nn.functional.cross_entropy(logits, target, reduction="none", label_smoothing=self.label_smoothing)
         if self.use_weights and "weight" in batch:
             w = batch["weight"].to(loss.dtype)
             return (loss * w).sum() / w.sum().clamp_min(1e-6)
@@ -142,8 +161,9 @@ class ClassificationSystem(L.LightningModule):
         if experiment is not None and hasattr(experiment, "add_figure"):
             from radteach.eval.figures import confusion_figure
 
-            experiment.add_figure(f"{stage}/confusion", confusion_figure(confusion.cpu().numpy(), self.class_names),
-                                  self.current_epoch)
+            experiment.add_figure(
+                f"{stage}/confusion", confusion_figure(confusion.cpu().numpy(), self.class_names), self.current_epoch
+            )
         for metric in m.values():
             metric.reset()
 

@@ -117,3 +117,24 @@ def test_a_short_fit_on_labeled_windows_with_soft_targets(tmp_path):
     result = trainer.test(system, datamodule=dm, verbose=False)[0]
     assert 0.0 <= result["test/acc"] <= 1.0 and math.isfinite(result["test/loss"])
     assert "test/file_acc" not in result  # track windows have no file to vote over
+
+
+def _softmax(row: list[float]) -> list[float]:
+    return [math.exp(v) for v in _log_softmax(row)]
+
+
+def test_generalised_cross_entropy_by_hand():
+    logits, q = torch.tensor(LOGITS), 0.7
+    hard = [(1 - _softmax(r)[y] ** q) / q for r, y in zip(LOGITS, LABELS, strict=True)]
+    assert float(_system(gce_q=q)._loss(logits, _batch())) == pytest.approx(sum(hard) / 2, rel=1e-6)
+    soft = [
+        sum(pi * (1 - si**q) / q for pi, si in zip(p, _softmax(r), strict=True))
+        for r, p in zip(LOGITS, PROBS, strict=True)
+    ]
+    assert float(_system(gce_q=q, target="soft")._loss(logits, _batch())) == pytest.approx(sum(soft) / 2, rel=1e-6)
+    # With q = 1 it is the mean absolute error 1 - p_y, bounded by 1 however wrong the label is.
+    assert float(
+        _system(gce_q=1.0)._loss(torch.tensor([[50.0, 0.0, 0.0]]), {"label": torch.tensor([2])})
+    ) == pytest.approx(1.0)
+    with pytest.raises(ConfigError, match="gce_q"):
+        _system(gce_q=1.5)
