@@ -8,7 +8,8 @@ dropout: 0.2
 point_encoder: true          # PointNet branch beside the statistics
 summary: true                # window statistics and FFT magnitudes beside the pooled TCN output
 attention: false
-centre_frames: 0             # > 0: the head also reads the TCN output averaged over this many middle frames
+centre_frames: 3             # the head also reads the TCN output over the 3 middle frames, where the label sits
+                             # (validation +0.001 / +0.016 / +0.004 on 3 draws, test 0.000 on average; paper_tables.md)
 fft_bins: 8
 fft_stats: [cz, v_mean]      # frame statistics whose spectra (fft_bins each) the window summary carries
 intensity_db: [28.6, 3.5]    # (mean, std) used to standardise the SNR column (dB)
