@@ -17,15 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
+from radteach.eval.label_truth import summarise_label_counts
+
 
 def shares(prepared: Path, seeds: range | None = None) -> dict[str, dict[str, float]]:
     """{environment: {share name: value}} over the prepared folders ``<env>_seed<k>_...`` under ``prepared``."""
     counts: dict[str, Counter] = defaultdict(Counter)
+    evaluations: dict[str, list[dict[str, float]]] = defaultdict(list)
     for folder in sorted(prepared.iterdir()):
         env, _, rest = folder.name.partition("_seed")
         if not rest or (seeds is not None and int(rest.split("_")[0]) not in seeds):
             continue
-        evaluation = json.loads((folder / "eval.json").read_text())["labels"]
+        evaluations[env].append(json.loads((folder / "eval.json").read_text())["labels"])
         with np.load(folder / "truth.npz") as truth, np.load(folder / "labels.npz") as labels:
             labeled = labels["label"] >= 0
             present = labeled & (truth["person"] >= 0)
@@ -33,19 +36,20 @@ def shares(prepared: Path, seeds: range | None = None) -> dict[str, dict[str, fl
             c["labeled"] += int(labeled.sum())
             c["no_person"] += int((labeled & (truth["person"] < 0)).sum())
             c["wrong_label"] += int((present & (labels["label"] != truth["activity"])).sum())
-        c["assoc_correct"] += evaluation["assoc_correct"]
-        c["label_correct"] += evaluation["label_correct"]
-    return {
-        env: {
+    out = {}
+    for env, c in counts.items():
+        if not c["labeled"]:
+            continue
+        labeler = summarise_label_counts(evaluations[env])  # the labeler's own metrics from the same counts
+        no_person = c["no_person"] / c["labeled"]
+        out[env] = {
             "labeled_rows": c["labeled"],
-            "no_person": c["no_person"] / c["labeled"],
-            "wrong_association": (c["labeled"] - c["assoc_correct"] - c["no_person"]) / c["labeled"],
+            "no_person": no_person,
+            "wrong_association": 1.0 - labeler["label/assoc_precision"] - no_person,
             "wrong_label_person_present": c["wrong_label"] / c["labeled"],
-            "label_acc": c["label_correct"] / c["labeled"],
+            "label_acc": labeler["label/label_acc"],
         }
-        for env, c in counts.items()
-        if c["labeled"]
-    }
+    return out
 
 
 if __name__ == "__main__":
