@@ -21,6 +21,10 @@ teacher_synth:
   kinematic_envs: [indoor_normal, outdoor_near, outdoor_far]
   kinematic_sessions_per_env: 20
   kinematic_seed_offset: 100       # their seeds: first_seed + offset * (env index + 1) ..
+  # Further rendered sessions per env that the finished detector and pose network run on: their tracks, each
+  # frame labelled from the person its box matches, teach the activity network the errors it meets at inference.
+  track_sessions_per_env: 12
+  track_seed_offset: 500           # their seeds: first_seed + offset + 100 * env index ..
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
   pose:                      # radteach.camera.train_synthetic.PoseTrainSettings (experiments/teacher.md)
     width: 32                # 24 before

@@ -8,6 +8,12 @@ computes (`radteach.camera.calib.person_ground_positions`: the mid-ankle point o
 centre through the calibration), not the true pelvis, so the training sees the same foot-point
 errors as inference.
 
+`sequences_from_tracks` takes the teacher's own camera tracks instead (its detector's boxes, its pose
+network's keypoints and scores, its tracker's floor positions and track breaks), each frame labelled with
+the true activity of the person its box matches (IoU ≥ 0.5; −1 where none does): what the activity
+network sees at inference, with the errors of the stages before it, which clean poses with synthetic
+noise do not reproduce (small, distant people above all).
+
 `simulated_sequences` builds the same truth for simulator seeds without rendering the video or
 synthesising the radar (plan the people, the camera clock, the calibration, then `camera_truth`), about
 0.5 s a 20 s session; its people are exactly those of `simulate_session` with the same settings.
@@ -26,8 +32,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from radteach.camera.calib import person_ground_positions
+from radteach.camera.types import CameraTracks
 from radteach.data.activity_windows import ActivitySequence, AugmentSettings, corrupt_sequence
 from radteach.eval.camera_truth import CameraTruth, camera_truth
+from radteach.eval.teacher_eval import match_tracks
 from radteach.io.session import CameraCalibration, GroundTruth, load_ground_truth, load_session
 from radteach.sim.scene import plan_people
 from radteach.sim.session_writer import camera_times, make_calibration
@@ -66,6 +74,28 @@ def sequences_from_truth(
             ground = None if calib is None else person_ground_positions(calib, box, kp)
             out.append(ActivitySequence(kp, box, truth.t[run], truth.activity[run], ground,
                                         f"{name}:person{pid}:frame{truth.frame[run[0]]}"))  # fmt: skip
+    return out
+
+
+def sequences_from_tracks(
+    tracks: CameraTracks, truth: CameraTruth, name: str = "", min_labelled: int = 4
+) -> list[ActivitySequence]:
+    """One `ActivitySequence` per camera track of the teacher, labelled from the truth row its box matches.
+
+    Frames whose box matches no true person (`match_tracks`) keep their inputs but get label −1, so no
+    window is centred on them; tracks with fewer than ``min_labelled`` labelled frames are dropped.
+    """
+    labels = np.full(len(tracks), -1, dtype=np.int64)
+    pairs = match_tracks(tracks, truth)
+    labels[pairs[:, 1]] = truth.activity[pairs[:, 0]]
+    out: list[ActivitySequence] = []
+    for tid in tracks.track_ids():
+        rows = np.flatnonzero(tracks.track_id == tid)
+        rows = rows[np.argsort(tracks.t[rows], kind="stable")]
+        if (labels[rows] >= 0).sum() < min_labelled:
+            continue
+        out.append(ActivitySequence(tracks.keypoints[rows], tracks.box[rows], tracks.t[rows], labels[rows],
+                                    tracks.ground[rows], f"{name}:track{tid}"))  # fmt: skip
     return out
 
 

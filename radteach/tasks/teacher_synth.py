@@ -3,7 +3,12 @@
 Simulates (or reuses from the cache) training and validation sessions in the normal-light
 environments of ``teacher_synth.envs``, then trains the three synthetic networks one after the
 other: the person detector (`TinyCenterNet`), the pose network (`TinyPoseNet`) and the activity
-network. The renders' ground truth is the training target here, as COCO's annotations are for a
+network. The activity network learns from the people's true poses (rendered and renderless sessions,
+with synthetic pose noise) and, where ``teacher_synth.track_sessions_per_env`` > 0, from the new
+detector's and pose network's own tracks of further rendered sessions they were not trained on, each
+frame labelled from the truth of the person its box matches: so it also learns the errors it will see
+at inference (bad boxes, poor poses of small distant people, broken and switched tracks). The renders'
+ground truth is the training target here, as COCO's annotations are for a
 pretrained detector; evaluation sessions (`evaluate-teacher`, seeds from 9000) and the experiments'
 sessions (seeds from 0) are never among them. Writes ``weights/teacher_detector.pt``,
 ``weights/teacher_pose.pt`` and ``weights/teacher_activity.pt`` into the run folder (copy them into
@@ -21,13 +26,55 @@ from radteach.tasks.common import simulated_sessions
 from radteach.tasks.train import run_folder
 
 
-def _frames(path) -> tuple[np.ndarray, object, object]:
+def _frames(path, render: bool = True) -> tuple[np.ndarray | None, object, object]:
+    """(camera frames [N, H, W, 3] or None when not ``render``, camera truth, session) of a simulated session."""
     from radteach.eval.camera_truth import camera_truth
     from radteach.io.session import load_ground_truth, load_session
 
     session = load_session(path)
-    frames = np.stack([img for _, _, img in session.iter_camera_frames()])
+    frames = np.stack([img for _, _, img in session.iter_camera_frames()]) if render else None
     return frames, camera_truth(session, load_ground_truth(session)), session
+
+
+class _NoActivity:
+    """A placeholder activity model: the teacher's tracks are wanted before its activity network exists."""
+
+    classes = ("walking", "running", "falling", "unknown")
+
+    def classify(self, keypoints: np.ndarray, boxes: np.ndarray, ground: np.ndarray, times: np.ndarray) -> np.ndarray:
+        return np.full((len(keypoints), len(self.classes)), 1.0 / len(self.classes), np.float32)
+
+
+def _track_sequences(cfg: DictConfig, weights: Path) -> list:
+    """`sequences_from_tracks` of the new detector and pose network on ``track_sessions_per_env`` rendered
+    sessions of each of ``teacher_synth.envs`` (seeds ``first_seed + track_seed_offset + 100 * env index ..``)."""
+    from rich.progress import track
+
+    from radteach.camera.detect import SyntheticDetector
+    from radteach.camera.pose import SyntheticPose
+    from radteach.camera.teacher import Teacher, TeacherSettings
+    from radteach.eval.activity_data import sequences_from_tracks
+
+    ts = cfg.teacher_synth
+    count = int(ts.track_sessions_per_env)
+    if count <= 0:
+        return []
+    teacher = Teacher(
+        SyntheticDetector(weights / "teacher_detector.pt"),
+        SyntheticPose(weights / "teacher_pose.pt"),
+        _NoActivity(),
+        TeacherSettings(),
+    )
+    paths = []
+    for i, env_name in enumerate(ts.envs):
+        first = int(ts.first_seed) + int(ts.track_seed_offset) + 100 * i
+        env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
+        paths += simulated_sessions(cfg, list(range(first, first + count)), env=env)
+    out = []
+    for path in track(paths, description="teacher tracks for the activity network"):
+        _, truth, session = _frames(path, render=False)
+        out += sequences_from_tracks(teacher.run(session), truth, session.name)
+    return out
 
 
 def teacher_synth(cfg: DictConfig) -> dict[str, float]:
@@ -87,6 +134,8 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
         env = to_settings(EnvSettings, OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml"), "env")
         first = int(ts.first_seed) + int(ts.kinematic_seed_offset) * (i + 1)
         extra += simulated_sequences(sim, [env], range(first, first + int(ts.kinematic_sessions_per_env)))
+    tracked = _track_sequences(cfg, weights)
+    extra += tracked
     act = to_settings(ActivityTrainSettings, ts.activity, "teacher_synth.activity")
     result = train_activity(
         sequences(train_items) + extra, sequences(val_items) or None, weights / "teacher_activity.pt", act
@@ -94,6 +143,7 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
     metrics.update({k: float(v) for k, v in result.items() if isinstance(v, int | float)})
     metrics["sessions/train"] = float(len(train_paths))
     metrics["sessions/val"] = float(len(val_paths))
+    metrics["activity/teacher_track_frames"] = float(sum(int((q.labels >= 0).sum()) for q in tracked))
     for k, v in sorted(metrics.items()):
         print(f"{k:36s} {v:.4f}")
     print(f"weights -> {weights} (copy into radteach/weights/ to ship them)")

@@ -13,8 +13,10 @@ from radteach.eval.activity_data import (
     evaluate_activity,
     kinematic_truth,
     sequences_from_sessions,
+    sequences_from_tracks,
     sequences_from_truth,
 )
+from radteach.camera.types import CameraTracks
 from radteach.eval.camera_truth import CameraTruth
 from radteach.sim.settings import EnvSettings, SimSettings
 from radteach.tasks.simulate import simulate
@@ -81,6 +83,30 @@ class _Oracle:
         y = self.labels[: len(keypoints)].copy()
         y[::5] = 0
         return np.eye(4, dtype=np.float32)[y]
+
+
+def test_teacher_tracks_are_labelled_frame_by_frame_from_the_person_their_box_matches():
+    # Two people side by side for 8 frames: person 1 walks (box at x 40..60), person 2 falls (x 200..220).
+    frames = list(range(8)) * 2
+    truth = _truth(frames, [1] * 8 + [2] * 8)
+    truth.activity = np.array([0] * 8 + [2] * 8)
+    truth.box[8:] += np.array([160, 0, 160, 0], np.float32)
+    # Track 1 follows person 1, then switches to person 2 at frame 5, and its frame 3 box hits nobody;
+    # track 2 has only 2 frames on a person (dropped with min_labelled=3).
+    box1 = np.tile(np.array([40, 20, 60, 140], np.float32), (8, 1))
+    box1[5:] += np.array([160, 0, 160, 0], np.float32)
+    box1[3] = [400, 20, 420, 140]
+    box2 = np.tile(np.array([200, 20, 220, 140], np.float32), (2, 1))
+    n = 10
+    tracks = CameraTracks(
+        t=np.r_[np.arange(8), [0, 1]] / 15.0, frame=np.r_[np.arange(8), [0, 1]], track_id=np.r_[[1] * 8, [2, 2]],
+        box=np.vstack([box1, box2]), score=np.ones(n, np.float32), keypoints=np.full((n, 17, 3), 0.5, np.float32),
+        ground=np.zeros((n, 2)), activity_prob=np.full((n, 4), 0.25, np.float32),
+    )  # fmt: skip
+    seqs = sequences_from_tracks(tracks, truth, "s", min_labelled=3)
+    assert [s.name for s in seqs] == ["s:track1"]
+    np.testing.assert_array_equal(seqs[0].labels, [0, 0, 0, -1, 0, 2, 2, 2])
+    np.testing.assert_array_equal(seqs[0].boxes, box1)  # the teacher's own inputs, not the truth's
 
 
 def test_accuracy_and_confusion_count_person_frames():

@@ -65,10 +65,12 @@ def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
             "+teacher_synth.activity.workers=0",
             "teacher_synth.kinematic_envs=[indoor_normal]",
             "teacher_synth.kinematic_sessions_per_env=1",
+            "teacher_synth.track_sessions_per_env=1",
         ],
     )
     metrics = train(cfg)
     assert metrics["sessions/train"] == 1
+    assert "activity/teacher_track_frames" in metrics  # the teacher ran on its track session (it may find nobody)
     for name in ("teacher_detector", "teacher_pose", "teacher_activity"):
         model, _ = load_weights(tmp_path / "run" / "weights" / f"{name}.pt", name, "made by the test")
         assert sum(p.numel() for p in model.parameters()) > 0
