@@ -18,6 +18,8 @@ validation figures.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 

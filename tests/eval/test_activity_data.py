@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from radteach.camera.types import CameraTracks
 from radteach.config import compose, to_settings
 from radteach.eval.activity_data import (
     VISIBILITY_SCORE,
@@ -16,7 +17,6 @@ from radteach.eval.activity_data import (
     sequences_from_tracks,
     sequences_from_truth,
 )
-from radteach.camera.types import CameraTracks
 from radteach.eval.camera_truth import CameraTruth
 from radteach.sim.settings import EnvSettings, SimSettings
 from radteach.tasks.simulate import simulate
