@@ -25,6 +25,8 @@ teacher_synth:
   # frame labelled from the person its box matches, teach the activity network the errors it meets at inference.
   track_sessions_per_env: 12
   track_seed_offset: 500           # their seeds: first_seed + offset + 100 * env index ..
+  detector_weights: null     # a detector weights file to use instead of training one (e.g. teacher_detector.pt)
+  pose_weights: null         # the same for the pose network; with both given only the activity network trains
   detector: {}               # radteach.camera.train_synthetic.DetectorTrainSettings
   pose:                      # radteach.camera.train_synthetic.PoseTrainSettings (experiments/teacher.md)
     width: 32                # 24 before

@@ -18,6 +18,7 @@ validation figures.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,7 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
     from radteach.camera.train_synthetic import DetectorTrainSettings, PoseTrainSettings, train_detector, train_pose
     from radteach.data.teacher_frames import stack_sessions
     from radteach.eval.activity_data import sequences_from_truth, simulated_sequences
+    from radteach.models.weights import require_file
     from radteach.sim.settings import EnvSettings, SimSettings
 
     out = run_folder(cfg)
@@ -99,31 +101,26 @@ def teacher_synth(cfg: DictConfig) -> dict[str, float]:
         paths = simulated_sessions(cfg, seeds, env=env)
         train_paths += paths[: int(ts.train_sessions_per_env)]
         val_paths += paths[int(ts.train_sessions_per_env) :]
-    train_items = [_frames(p) for p in train_paths]
-    val_items = [_frames(p) for p in val_paths]
-    frames, targets, frame_session = stack_sessions([(f, t) for f, t, _ in train_items])
-    val = stack_sessions([(f, t) for f, t, _ in val_items])[:2] if val_items else None
-
+    reuse = {name: ts.get(f"{name}_weights") for name in ("detector", "pose")}
+    render = not all(reuse.values())  # the frames are only needed to train a network
+    train_items = [_frames(p, render) for p in train_paths]
+    val_items = [_frames(p, render) for p in val_paths]
     metrics: dict[str, float] = {}
-    det = to_settings(DetectorTrainSettings, ts.detector, "teacher_synth.detector")
-    metrics.update(
-        {
-            f"detector/{k}": v
-            for k, v in train_detector(
-                frames, targets, weights / "teacher_detector.pt", det, val=val, frame_session=frame_session
-            ).items()
-        }
-    )
-    pose = to_settings(PoseTrainSettings, ts.pose, "teacher_synth.pose")
-    metrics.update(
-        {
-            f"pose/{k}": v
-            for k, v in train_pose(
-                frames, targets, weights / "teacher_pose.pt", pose, val=val, frame_session=frame_session
-            ).items()
-        }
-    )
-    del frames
+    if render:
+        frames, targets, frame_session = stack_sessions([(f, t) for f, t, _ in train_items])
+        val = stack_sessions([(f, t) for f, t, _ in val_items])[:2] if val_items else None
+    stages = (("detector", DetectorTrainSettings, train_detector), ("pose", PoseTrainSettings, train_pose))
+    for name, settings_type, train_network in stages:
+        target = weights / f"teacher_{name}.pt"
+        if reuse[name]:  # a network given: copied, so the run folder holds the whole teacher
+            given = require_file(reuse[name], f"teacher_synth.{name}_weights", "give a weights file, or null to train")
+            shutil.copyfile(given, target)
+            continue
+        settings = to_settings(settings_type, ts[name], f"teacher_synth.{name}")
+        result = train_network(frames, targets, target, settings, val=val, frame_session=frame_session)
+        metrics.update({f"{name}/{k}": v for k, v in result.items()})
+    if render:
+        del frames
 
     def sequences(items) -> list:
         return [s for _, truth, sess in items for s in sequences_from_truth(truth, sess.calibration, sess.name)]

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from radteach.config import compose
-from radteach.errors import ConfigError
+from radteach.errors import ConfigError, MissingWeightsError
 from radteach.models.weights import load_weights
 from radteach.tasks.evaluate_teacher import evaluate_teacher
 from radteach.tasks.label import label_session
@@ -43,13 +43,12 @@ def test_evaluate_teacher_smoke(tmp_path):
     assert json.loads((tmp_path / "run" / "metrics.json").read_text()) == pytest.approx(metrics, nan_ok=True)
 
 
-@pytest.mark.slow
-def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
+def _teacher_synth_smoke(tmp_path, run: str, *extra: str) -> dict:
     cfg = compose(
         "train",
         [
             "+exp=teacher_synth",
-            f"out={tmp_path / 'run'}",
+            f"out={tmp_path / run}",
             f"cache_dir={tmp_path / 'cache'}",
             "workers=1",
             "teacher_synth.envs=[indoor_normal]",
@@ -66,14 +65,31 @@ def test_teacher_synth_smoke_writes_loadable_weights(tmp_path):
             "teacher_synth.kinematic_envs=[indoor_normal]",
             "teacher_synth.kinematic_sessions_per_env=1",
             "teacher_synth.track_sessions_per_env=1",
+            *extra,
         ],
     )
-    metrics = train(cfg)
+    return train(cfg)
+
+
+@pytest.mark.slow
+def test_teacher_synth_smoke_writes_loadable_weights_and_can_reuse_given_networks(tmp_path):
+    metrics = _teacher_synth_smoke(tmp_path, "run")
     assert metrics["sessions/train"] == 1
     assert "activity/teacher_track_frames" in metrics  # the teacher ran on its track session (it may find nobody)
+    first = tmp_path / "run" / "weights"
     for name in ("teacher_detector", "teacher_pose", "teacher_activity"):
-        model, _ = load_weights(tmp_path / "run" / "weights" / f"{name}.pt", name, "made by the test")
+        model, _ = load_weights(first / f"{name}.pt", name, "made by the test")
         assert sum(p.numel() for p in model.parameters()) > 0
+    # Given detector and pose weights, only the activity network trains; the given files are copied.
+    given = [f"teacher_synth.detector_weights={first / 'teacher_detector.pt'}",
+             f"teacher_synth.pose_weights={first / 'teacher_pose.pt'}"]  # fmt: skip
+    metrics = _teacher_synth_smoke(tmp_path, "again", *given)
+    assert not any(k.startswith(("detector/", "pose/")) for k in metrics)
+    for name in ("teacher_detector", "teacher_pose"):
+        assert (tmp_path / "again" / "weights" / f"{name}.pt").read_bytes() == (first / f"{name}.pt").read_bytes()
+    assert (tmp_path / "again" / "weights" / "teacher_activity.pt").is_file()
+    with pytest.raises(MissingWeightsError, match="teacher_synth.pose_weights"):
+        _teacher_synth_smoke(tmp_path, "missing", "teacher_synth.pose_weights=no_such_file.pt")
 
 
 def test_label_task_writes_the_labeled_folder_and_refuses_to_overwrite(session, tmp_path):
