@@ -3,17 +3,17 @@
 Simulates (or reuses from the cache) training and validation sessions in the normal-light
 environments of ``teacher_synth.envs``, then trains the three synthetic networks one after the
 other: the person detector (`TinyCenterNet`), the pose network (`TinyPoseNet`) and the activity
-network. The activity network learns from the people's true poses (rendered and renderless sessions,
-with synthetic pose noise) and, where ``teacher_synth.track_sessions_per_env`` > 0, from the new
-detector's and pose network's own tracks of further rendered sessions they were not trained on, each
-frame labelled from the truth of the person its box matches: so it also learns the errors it will see
-at inference (bad boxes, poor poses of small distant people, broken and switched tracks). The renders'
-ground truth is the training target here, as COCO's annotations are for a
-pretrained detector; evaluation sessions (`evaluate-teacher`, seeds from 9000) and the experiments'
-sessions (seeds from 0) are never among them. Writes ``weights/teacher_detector.pt``,
-``weights/teacher_pose.pt`` and ``weights/teacher_activity.pt`` into the run folder (copy them into
-``radteach/weights/`` to make them the shipped default) and ``metrics.json`` with each network's
-validation figures.
+network (``teacher_synth.detector_weights`` / ``pose_weights`` give a network instead of training it).
+The activity network learns from the people's true poses (rendered and renderless sessions, with
+synthetic pose noise) and, where ``teacher_synth.track_sessions_per_env`` > 0, from the detector's and
+pose network's own tracks of further rendered sessions they were not trained on, each frame labelled
+from the truth of the person its box matches: so it also learns the errors it will see at inference
+(bad boxes, poor poses of small distant people, broken and switched tracks). The renders' ground
+truth is the training target here, as COCO's annotations are for a pretrained detector; evaluation
+sessions (`evaluate-teacher`, seeds from 9000) and the experiments' sessions (seeds from 0) are never
+among them. Writes ``weights/teacher_detector.pt``, ``weights/teacher_pose.pt`` and
+``weights/teacher_activity.pt`` into the run folder (copy them into ``radteach/weights/`` to make them
+the shipped default) and ``metrics.json`` with each network's validation figures.
 """
 
 from __future__ import annotations
