@@ -15,19 +15,18 @@ import sys
 import numpy as np
 
 from radteach.config import compose
+from radteach.eval.activity_data import scored_keypoints
 from radteach.eval.camera_truth import camera_truth
 from radteach.eval.teacher_eval import match_tracks
 from radteach.io.session import load_ground_truth, load_session
 from radteach.tasks.common import build_teacher, simulated_sessions
 
-VISIBILITY_SCORE = np.array([0.05, 0.5, 0.95], np.float32)  # COCO visibility 0 / 1 / 2 as a pose score
 PARTS = {"arms": [5, 6, 7, 8, 9, 10], "legs": [11, 12, 13, 14, 15, 16], "keypoints": list(range(17))}
 
 
 def variants(tracks, truth, pairs) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """(keypoints, boxes, ground) of every track row, with the named part replaced by the truth."""
-    true_kp = truth.keypoints[pairs[:, 0]].copy()
-    true_kp[..., 2] = VISIBILITY_SCORE[true_kp[..., 2].astype(int)]
+    true_kp = scored_keypoints(truth.keypoints[pairs[:, 0]])
     out = {"as is": (tracks.keypoints, tracks.box, tracks.ground)}
     for name, cols in PARTS.items():
         kp = tracks.keypoints.copy()

@@ -9,6 +9,10 @@ For each simulated session ``<cache>/<env>_seed<k>_*`` with a prepared folder (`
 - on the tracks matched on at least 80 % of their frames (those frames only, re-classified), the accuracy
   with the teacher's inputs, with the true keypoints in place of the pose network's, and with the true
   floor positions in place of the tracker's.
+
+`teacher_counterfactual.py` asks the same question by running the teacher anew on evaluation sessions and
+swapping inputs inside whole tracks; this one reads the tracks a run already prepared (any cached scene,
+no teacher run) and adds the breakdown by box height.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy as np
 from radteach.camera.activity import ActivityClassifier
 from radteach.camera.calib import person_ground_positions
 from radteach.camera.types import CameraTracks
-from radteach.eval.activity_data import VISIBILITY_SCORE
+from radteach.eval.activity_data import scored_keypoints
 from radteach.eval.camera_truth import camera_truth
 from radteach.eval.teacher_eval import match_tracks
 from radteach.io.session import load_ground_truth, load_session
@@ -63,8 +67,7 @@ def main() -> None:
                 continue
             rows = rows[keep]
             true_rows = np.array([matched[r] for r in rows])
-            kp = truth.keypoints[true_rows].copy()
-            kp[..., 2] = VISIBILITY_SCORE[np.clip(kp[..., 2].astype(np.int64), 0, 2)]
+            kp = scored_keypoints(truth.keypoints[true_rows])
             floor = person_ground_positions(session.calibration, truth.box[true_rows], kp)
             t, box, own_kp, own_floor = tracks.t[rows], tracks.box[rows], tracks.keypoints[rows], tracks.ground[rows]
             truths.append(truth.activity[true_rows])

@@ -45,6 +45,13 @@ from radteach.sim.skeleton import ACTIVITIES, JOINT_NAMES
 VISIBILITY_SCORE = np.array([0.05, 0.5, 0.95], dtype=np.float32)  # COCO visibility 0 / 1 / 2 → score
 
 
+def scored_keypoints(keypoints: np.ndarray) -> np.ndarray:
+    """A copy of true keypoints [..., 17, 3] with the COCO visibility replaced by a pose network's score."""
+    kp = np.array(keypoints, dtype=np.float32)
+    kp[..., 2] = VISIBILITY_SCORE[np.clip(kp[..., 2].astype(np.int64), 0, 2)]
+    return kp
+
+
 def sequences_from_truth(
     truth: CameraTruth,
     calib: CameraCalibration | None,
@@ -68,8 +75,7 @@ def sequences_from_truth(
         for run in np.split(rows, breaks):
             if len(run) < min_frames:
                 continue
-            kp = truth.keypoints[run].copy()
-            kp[..., 2] = VISIBILITY_SCORE[np.clip(kp[..., 2].astype(np.int64), 0, 2)]
+            kp = scored_keypoints(truth.keypoints[run])
             box = truth.box[run]
             ground = None if calib is None else person_ground_positions(calib, box, kp)
             out.append(ActivitySequence(kp, box, truth.t[run], truth.activity[run], ground,

@@ -42,7 +42,8 @@ def _frames(path, render: bool = True) -> tuple[np.ndarray | None, object, objec
 class _NoActivity:
     """A placeholder activity model: the teacher's tracks are wanted before its activity network exists."""
 
-    classes = ("walking", "running", "falling", "unknown")
+    def __init__(self, classes: tuple[str, ...]) -> None:
+        self.classes = classes
 
     def classify(self, keypoints: np.ndarray, boxes: np.ndarray, ground: np.ndarray, times: np.ndarray) -> np.ndarray:
         return np.full((len(keypoints), len(self.classes)), 1.0 / len(self.classes), np.float32)
@@ -53,6 +54,7 @@ def _track_sequences(cfg: DictConfig, weights: Path) -> list:
     sessions of each of ``teacher_synth.envs`` (seeds ``first_seed + track_seed_offset + 100 * env index ..``)."""
     from rich.progress import track
 
+    from radteach.camera.activity import CLASSES
     from radteach.camera.detect import SyntheticDetector
     from radteach.camera.pose import SyntheticPose
     from radteach.camera.teacher import Teacher, TeacherSettings
@@ -65,7 +67,7 @@ def _track_sequences(cfg: DictConfig, weights: Path) -> list:
     teacher = Teacher(
         SyntheticDetector(weights / "teacher_detector.pt"),
         SyntheticPose(weights / "teacher_pose.pt"),
-        _NoActivity(),
+        _NoActivity(CLASSES),
         TeacherSettings(),
     )
     paths = []
