@@ -26,6 +26,7 @@ system:
   ema_decay: 0.995           # null: no weight averaging
   label_smoothing: 0.05
   gce_q: 0.0                 # 0: cross-entropy; (0, 1]: generalised cross-entropy, robust to wrong labels
+  frame_loss: 0.0            # > 0: also train per-frame logits on every row's label (needs student.frame_head=true)
 baselines: []                # radteach.eval.baselines to run beside the student: hgb, svm, mlp, cnn_bilstm
 baseline_options: {}         # keyword options per baseline, e.g. {cnn_bilstm: {epochs: 5}}
 

@@ -45,6 +45,9 @@ windows:
 system:
   use_weights: true          # weight each sample's loss by the teacher's confidence (val 0.739 vs 0.720 without)
   target: hard               # hard (teacher's arg-max) or soft (its probabilities)
+  frame_loss: 0.5            # the student also learns every frame's label, so it can tell where in a window the
+                             # activity changes (validation +0.002 camera-trained, +0.009 ground-truth-trained,
+                             # means of 3 draws; paper_tables.md, session 12)
 learning_curve: null         # e.g. [1, 3, 6, 10]: also train on only the first k training sessions
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}
 workers: 2                   # processes for simulation and per-session DSP + teacher + labeler

@@ -8,6 +8,7 @@ point_encoder: true          # PointNet branch beside the statistics
 summary: true                # window statistics and FFT magnitudes beside the pooled TCN output
 attention: false             # attention pooling over time beside mean and max
 centre_frames: 0             # > 0: the head also reads the TCN output averaged over this many middle frames
+frame_head: false            # per-frame logits too, trained with system.frame_loss > 0
 fft_bins: 8
 fft_stats: [cz, v_mean, ex, ez]  # the frame statistics whose spectra (fft_bins each) the window summary carries; the
                              # extents' (a jumping jack's arms and legs) lift RadHAR's validation to 0.9910 from

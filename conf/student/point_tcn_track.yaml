@@ -10,6 +10,7 @@ summary: true                # window statistics and FFT magnitudes beside the p
 attention: false
 centre_frames: 3             # the head also reads the TCN output over the 3 middle frames, where the label sits
                              # (validation +0.001 / +0.016 / +0.004 on 3 draws, test 0.000 on average; paper_tables.md)
+frame_head: true             # per-frame logits too, trained with system.frame_loss > 0 (har_indoor: 0.5)
 fft_bins: 8
 fft_stats: [cz, v_mean]      # frame statistics whose spectra (fft_bins each) the window summary carries
 intensity_db: [28.6, 3.5]    # (mean, std) used to standardise the SNR column (dB)

@@ -30,6 +30,8 @@ Items (DESIGN.md's batch format, before collation):
 - ``speed`` float32 [T]: the radar track's filtered ground speed, hypot(vx, vy) (m/s), per frame (the
   tracker's, so a runner's pace survives a path across the line of sight that hides it from Doppler).
 - ``label`` int64 [], ``weight`` float32 [] (teacher confidence; 1 when not given),
+  ``frame_label`` int64 [T] and ``frame_weight`` float32 [T]: every row's own label (−1 where unlabeled
+  or past the run's ends) and confidence, for students that also learn a label per frame,
   ``prob`` float32 [C] (teacher probabilities, rows scaled to sum to 1; only when given),
   ``meta`` dict: ``session``, ``track_id``, ``start_frame``, ``start_time`` (s), ``centre_time`` (s).
 
@@ -332,7 +334,10 @@ class LabeledWindows(Dataset):
             speed = np.hypot(sess.frames.vx[rows], sess.frames.vy[rows]).astype(np.float32)
             item["speed"] = torch.from_numpy(speed)
         item["label"] = torch.tensor(int(sess.labels[centre]), dtype=torch.int64)
+        item["frame_label"] = torch.from_numpy(np.where(inside, sess.labels[rows], -1).astype(np.int64))
         weight = float(sess.weights[centre]) if sess.weights is not None else 1.0
+        frame_weight = sess.weights[rows] if sess.weights is not None else np.ones(len(rows))
+        item["frame_weight"] = torch.from_numpy(np.asarray(frame_weight, dtype=np.float32))
         item["weight"] = torch.tensor(weight, dtype=torch.float32)
         if sess.probs is not None:
             prob = sess.probs[centre].astype(np.float32)

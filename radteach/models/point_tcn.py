@@ -158,7 +158,9 @@ class PointStatsTcn(nn.Module):
     ``batch["speed"]`` as a 17th frame statistic (for camera-labelled radar tracks; RadHAR has none);
     micro_doppler: read ``batch["spec"]`` (``doppler_bins`` velocity bins) as per-frame Doppler profiles;
     centre_frames: also give the head the TCN output averaged over this many middle frames (0: off), so a
-    window where the activity changes is read where its label is, not only pooled over all its frames.
+    window where the activity changes is read where its label is, not only pooled over all its frames;
+    frame_head: also a linear layer giving logits per frame from the TCN output (``forward(batch,
+    per_frame=True)``), which `ClassificationSystem` trains on every row's own label (``system.frame_loss``).
     """
 
     def __init__(
@@ -179,6 +181,7 @@ class PointStatsTcn(nn.Module):
         micro_doppler: bool = False,
         doppler_bins: int = 64,
         centre_frames: int = 0,
+        frame_head: bool = False,
     ):
         super().__init__()
         if in_features != 5:
@@ -215,6 +218,7 @@ class PointStatsTcn(nn.Module):
         self.frame_proj = nn.Sequential(nn.Linear(frame_in, d), nn.LayerNorm(d), nn.GELU())
         self.temporal = nn.Sequential(*[_TemporalBlock(d, kernel, 2**i, dropout) for i in range(depth)])
         self.attention = nn.Linear(d, 1) if attention else None
+        self.frame_head = nn.Linear(d, num_classes) if frame_head else None
         pooled = (2 + int(attention) + int(self.centre_frames > 0)) * d
         summary_dim = 4 * n_stats + 3 + len(self.fft_stats) * self.fft_bins if self.use_summary else 0
         self.summary_norm = nn.BatchNorm1d(summary_dim) if self.use_summary else None
@@ -226,7 +230,10 @@ class PointStatsTcn(nn.Module):
             nn.Linear(d, num_classes),
         )
 
-    def forward(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+    def forward(
+        self, batch: dict[str, torch.Tensor], per_frame: bool = False
+    ) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
+        """Logits [B, C]; with ``per_frame`` (needs ``frame_head``) also the per-frame logits [B, T, C]."""
         points, mask = batch["points"], batch["mask"]
         b, t, p, f = points.shape
         xyz = points[..., :3]
@@ -255,4 +262,9 @@ class PointStatsTcn(nn.Module):
             pooled.append(z[:, start : start + self.centre_frames].mean(dim=1))
         if self.summary_norm is not None:
             pooled.append(self.summary_norm(window_summary(stats, centre, self.fft_bins, self.fft_stats)))
-        return self.head(torch.cat(pooled, dim=-1))
+        logits = self.head(torch.cat(pooled, dim=-1))
+        if not per_frame:
+            return logits
+        if self.frame_head is None:
+            raise ValueError("forward(per_frame=True) needs a student built with frame_head=True")
+        return logits, self.frame_head(z)

@@ -8,6 +8,7 @@ unlucky last epoch does not decide the result; checkpoints keep both.
 
 from __future__ import annotations
 
+import warnings
 from collections import defaultdict
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -39,7 +40,11 @@ class ClassificationSystem(L.LightningModule):
     scheduler_interval: ``step`` for schedules defined over optimiser steps (OneCycleLR), else ``epoch``;
     gce_q: 0 trains with cross-entropy; q in (0, 1] with the generalised cross-entropy
     ``Σ_c t_c (1 − softmax_c^q) / q`` (Zhang & Sabuncu, NeurIPS 2018), which bounds the loss of a sample the
-    network disagrees with, so wrong teacher labels pull less (q → 0 is cross-entropy, q = 1 the MAE)."""
+    network disagrees with, so wrong teacher labels pull less (q → 0 is cross-entropy, q = 1 the MAE);
+    frame_loss: weight of a second cross-entropy on the student's per-frame logits (``model(batch,
+    per_frame=True)``) against every row's own label ``batch["frame_label"]`` [B, T] (−1 ignored; weighted by
+    ``frame_weight`` with ``use_weights``), so the network also learns where in a window the activity
+    changes; 0 is off, and a student without a frame head trains without it (with a warning)."""
 
     def __init__(
         self,
@@ -53,8 +58,19 @@ class ClassificationSystem(L.LightningModule):
         scheduler_interval: str = "epoch",
         target: str = "hard",
         gce_q: float = 0.0,
+        frame_loss: float = 0.0,
     ):
         super().__init__()
+        if frame_loss < 0:
+            raise ConfigError(f"system.frame_loss is {frame_loss}, expected 0 (off) or a positive weight")
+        if frame_loss and getattr(model, "frame_head", None) is None:  # e.g. har_indoor with another student
+            warnings.warn(
+                f"system.frame_loss is {frame_loss} but {type(model).__name__} has no frame head: "
+                "it trains on the windows' labels only",
+                stacklevel=2,
+            )
+            frame_loss = 0.0
+        self.frame_loss = float(frame_loss)
         if target not in ("hard", "soft"):
             raise ConfigError(f"system.target is '{target}', expected hard or soft")
         if not 0.0 <= gce_q <= 1.0:
@@ -117,9 +133,26 @@ class ClassificationSystem(L.LightningModule):
             return (loss * w).sum() / w.sum().clamp_min(1e-6)
         return loss.mean()
 
+    def _frame_loss(self, frame_logits: torch.Tensor, batch: dict[str, Any]) -> torch.Tensor:
+        target = batch["frame_label"].reshape(-1)
+        loss = nn.functional.cross_entropy(
+            frame_logits.reshape(-1, frame_logits.shape[-1]), target, ignore_index=-1, reduction="none",
+            label_smoothing=self.label_smoothing,
+        )
+        w = (target >= 0).to(loss.dtype)
+        if self.use_weights and "frame_weight" in batch:
+            w = w * batch["frame_weight"].reshape(-1).to(loss.dtype)
+        return (loss * w).sum() / w.sum().clamp_min(1e-6)
+
     def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
-        logits = self.model(batch)
-        loss = self._loss(logits, batch)
+        if self.frame_loss:
+            if "frame_label" not in batch:
+                raise ConfigError("system.frame_loss is set but the batch has no 'frame_label', expected [B, T] labels")
+            logits, frame_logits = self.model(batch, per_frame=True)
+            loss = self._loss(logits, batch) + self.frame_loss * self._frame_loss(frame_logits, batch)
+        else:
+            logits = self.model(batch)
+            loss = self._loss(logits, batch)
         acc = (logits.argmax(dim=1) == batch["label"]).float().mean()
         self.log("train/loss", loss, prog_bar=True, batch_size=len(batch["label"]))
         self.log("train/acc", acc, prog_bar=True, batch_size=len(batch["label"]))

@@ -83,6 +83,25 @@ def test_context_adds_rows_each_side_and_keeps_the_windows_and_labels():
         LabeledWindows([_session()], window=3, context=-1)
 
 
+def test_frame_labels_are_each_rows_own_and_minus_one_past_the_run():
+    def labels_of(track, frame):
+        return -1 if frame == 6 else frame % 3
+
+    frames = make_frames(TRACKS)
+    labels = np.array([labels_of(int(t), int(f)) for t, f in zip(frames.track_id, frames.frame, strict=True)])
+    weights = frames.frame.astype(np.float32) / 10
+    ds = LabeledWindows([LabeledSession(frames, labels, weights=weights, session="a")], window=3, stride=1,
+                        norm="none", context=2)
+    by_start = {(ds[i]["meta"]["track_id"], ds[i]["meta"]["start_frame"]): ds[i] for i in range(len(ds))}
+    # Track 2 (frames 2-9), window at 2-4: two rows before the run, then frames 2..6 (6 unlabeled).
+    item = by_start[(2, 2)]
+    np.testing.assert_array_equal(item["frame_label"].numpy(), [-1, -1, 2, 0, 1, 2, -1])
+    np.testing.assert_allclose(item["frame_weight"].numpy(), [0.2, 0.2, 0.2, 0.3, 0.4, 0.5, 0.6])
+    assert int(item["label"]) == 3 % 3  # the window's own label is still its centre row's
+    unweighted = LabeledWindows([_session()], window=3, stride=1, norm="none", context=2)[0]
+    np.testing.assert_array_equal(unweighted["frame_weight"].numpy(), np.ones(7))
+
+
 def test_label_is_the_centre_rows_and_unlabeled_centres_are_skipped():
     # Track 1 labelled frame % 3, except frame 4 (unlabeled); track 2 all class 2.
     def labels_of(track, frame):
@@ -316,7 +335,7 @@ def test_batches_fit_every_students_input_spec(path):
     for key, shape in model.input_spec.shapes.items():
         have = tuple(batch[key].shape[1:])
         assert len(have) == len(shape) and all(s in (-1, h) for s, h in zip(shape, have, strict=True)), key
-    assert set(batch) - {"label", "weight", "meta"} == set(model.input_spec.shapes) | (
+    assert set(batch) - {"label", "weight", "frame_label", "frame_weight", "meta"} == set(model.input_spec.shapes) | (
         {"points", "mask"} if "points" in model.input_spec.shapes else set()
     )
     with torch.no_grad():

@@ -22,7 +22,12 @@ def test_forward_backward_and_finite_gradients(path):
     batch = model.input_spec.dummy_batch(4, free=(12, 16))
     logits = model(batch)
     assert logits.shape == (4, 5)
-    logits.logsumexp(dim=1).sum().backward()
+    loss = logits.logsumexp(dim=1).sum()
+    if getattr(model, "frame_head", None) is not None:  # per-frame logits too (system.frame_loss)
+        logits, frame_logits = model(batch, per_frame=True)
+        assert frame_logits.shape[::2] == (4, 5)
+        loss = loss + frame_logits.logsumexp(dim=-1).sum()
+    loss.backward()
     for name, p in model.named_parameters():
         assert p.grad is not None, name
         assert torch.isfinite(p.grad).all(), name

@@ -138,3 +138,33 @@ def test_generalised_cross_entropy_by_hand():
     ) == pytest.approx(1.0)
     with pytest.raises(ConfigError, match="gce_q"):
         _system(gce_q=1.5)
+
+
+def test_frame_loss_by_hand_ignores_unlabeled_rows_and_weights_by_confidence():
+    frame_logits = torch.tensor([[[2.0, 0.0, -1.0], [0.5, 0.5, 0.0], [9.0, 0.0, 0.0]]])  # [B=1, T=3, C]
+    batch = {"frame_label": torch.tensor([[0, 2, -1]]), "frame_weight": torch.tensor([[0.9, 0.3, 5.0]])}
+    per = [-_log_softmax(LOGITS[0])[0], -_log_softmax(LOGITS[1])[2]]
+    system = _system()
+    assert float(system._frame_loss(frame_logits, batch)) == pytest.approx((0.9 * per[0] + 0.3 * per[1]) / 1.2)
+    unweighted = _system(use_weights=False)
+    assert float(unweighted._frame_loss(frame_logits, batch)) == pytest.approx(sum(per) / 2)
+
+
+def test_frame_loss_trains_the_frame_head_and_skips_a_student_without_one():
+    from radteach.models.point_tcn import PointStatsTcn
+
+    with pytest.warns(UserWarning, match="no frame head"):
+        headless = ClassificationSystem(PointStatsTcn(3), ["a", "b", "c"], optimizer=torch.optim.SGD, frame_loss=0.5)
+    assert headless.frame_loss == 0.0
+    with pytest.raises(ConfigError, match="frame_loss"):
+        _system(frame_loss=-1.0)
+    system = ClassificationSystem(PointStatsTcn(3, frame_head=True), ["a", "b", "c"], optimizer=torch.optim.SGD,
+                                  frame_loss=0.5)
+    batch = {"points": torch.randn(2, 6, 4, 5), "mask": torch.ones(2, 6, 4, dtype=torch.bool),
+             "label": torch.tensor([0, 1]), "frame_label": torch.tensor([[0] * 6, [1] * 6])}
+    system.model.eval()  # no dropout: the two calls must agree
+    logits, frame_logits = system.model(batch, per_frame=True)
+    assert logits.shape == (2, 3) and frame_logits.shape == (2, 6, 3)
+    torch.testing.assert_close(system.model(batch), logits)
+    system.model.train()
+    assert torch.isfinite(system.training_step(batch, 0))
