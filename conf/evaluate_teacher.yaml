@@ -8,6 +8,8 @@ defaults:
 seeds: [9000, 9001, 9002, 9003, 9004, 9005, 9006, 9007, 9008, 9009]  # evaluation sessions (teacher_synth trains from 1000)
 sim:
   duration_s: 20.0
+  radar:
+    capture: false           # camera-only sessions: the teacher reads no radar (2.8 MB instead of 0.3 GB each)
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}/sessions
 workers: 2                   # processes simulating missing sessions
 max_frames: null             # per session (null: all); smoke tests use a few

@@ -37,5 +37,7 @@ teacher_synth:
   activity: {}               # radteach.camera.train_activity.ActivityTrainSettings
 sim:
   duration_s: 20.0
+  radar:
+    capture: false           # the teacher reads only the camera: no 301 MB DCA1000 capture per session
 cache_dir: ${oc.env:RADTEACH_CACHE,'~/.cache/radteach'}/sessions
 workers: 2

@@ -24,6 +24,7 @@ radar:
   yaw_deg: 0.0
   pitch_deg: 0.0             # positive tilts boresight up
   roll_deg: 0.0
+  capture: true              # false: no DCA1000 capture (a camera-only session: teacher training, 4x faster)
   link:
     tx_power_dbm: 12.0
     tx_gain_dbi: 7.0

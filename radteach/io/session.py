@@ -674,7 +674,8 @@ class Session:
         path: the session folder.
         meta: the parsed ``session.json`` (a dict; do not modify).
         radar_cfg: the parsed chirp configuration (`RadarConfig`).
-        adc_paths: the DCA1000 capture files in stream order.
+        adc_paths: the DCA1000 capture files in stream order; empty for a camera-only session
+            (``sensors.radar.adc: []``, e.g. the simulator's ``sim.radar.capture=false`` for teacher training).
         lvds_order: the LVDS sample order used to decode them (``session.json`` or the cfg's default).
         radar_times: float64 [radar frames], start of each radar frame on the REFERENCE clock (s):
             the CSV time + ``sensors.radar.clock_offset_s``.
@@ -725,8 +726,13 @@ class Session:
     ) -> Iterator[np.ndarray]:
         """The ADC capture, a chunk at a time: complex64 ``[n, loops, tx, rx, samples]`` (`dca1000.read_frames`).
 
-        Frame ``i`` of the stream starts at ``radar_times[i]``.
+        Frame ``i`` of the stream starts at ``radar_times[i]``. A camera-only session raises `DataFormatError`.
         """
+        if not self.adc_paths:
+            raise DataFormatError(
+                f"{self.path / 'session.json'}: sensors.radar.adc is empty (a camera-only session), "
+                "expected a DCA1000 capture for the radar"
+            )
         return dca1000.read_frames(
             list(self.adc_paths),
             self.radar_cfg,
@@ -831,10 +837,11 @@ def _inspect(path: PathLike) -> tuple[list[str], Session | None]:
                 adc_paths.append(p)
         raw_times = _read_timestamps(base / radar["timestamps"], problems)
         num_frames = None
-        if radar_cfg is not None and len(adc_paths) == len(radar["adc"]):
+        if radar_cfg is not None:
+            lvds_order = radar["lvds_order"] or radar_cfg.default_lvds_order
+        if radar_cfg is not None and adc_paths and len(adc_paths) == len(radar["adc"]):
             _warn_unlisted_splits(adc_paths, where)
             try:
-                lvds_order = radar["lvds_order"] or radar_cfg.default_lvds_order
                 dca1000.read_frames(adc_paths, radar_cfg, order=lvds_order, max_frames=0).close()
                 num_frames = dca1000.capture_info(adc_paths, radar_cfg).num_frames
             except RadteachError as exc:

@@ -26,9 +26,15 @@ SIMULATOR_VERSION = 2  # 2: automatic exposure (daylight no longer saturates)
 
 
 def session_key(sim: SimSettings, env: EnvSettings) -> str:
-    """12 hex digits of the SHA-256 of the settings (seed included) and `SIMULATOR_VERSION`."""
+    """12 hex digits of the SHA-256 of the settings (seed included) and `SIMULATOR_VERSION`.
+
+    ``sim.radar.capture`` enters the key only when false (a camera-only session), so the sessions with a
+    capture keep the names they had before the option existed."""
+    settings = dataclasses.asdict(sim)
+    if settings["radar"]["capture"]:
+        del settings["radar"]["capture"]
     blob = json.dumps(
-        {"sim": dataclasses.asdict(sim), "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
+        {"sim": settings, "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
         sort_keys=True,
         default=str,
     )

@@ -266,13 +266,13 @@ def simulate_session(
         (out / sub).mkdir(parents=True, exist_ok=True)
     shutil.copyfile(cfg_path, out / "radar" / "radar.cfg")
 
-    # Radar.
+    # Radar (its frame times also in a camera-only session: the radar clock is the session's time base).
     n_radar = int(np.floor(sim.duration_s / cfg.frame_period_s))
     radar_t = dca1000.frame_timestamps(cfg, n_radar)
-    scene = RadarScene(sim, env, cfg, calib, people, clutter_rng)
+    scene = RadarScene(sim, env, cfg, calib, people, clutter_rng) if sim.radar.capture else None
     adc_path = out / "radar" / "adc_data.bin"
     mode = "wb"
-    for start in range(0, n_radar, JOINT_CHUNK):
+    for start in range(0, n_radar if scene is not None else 0, JOINT_CHUNK):
         j0, j1 = scene.joints(radar_t[start : start + JOINT_CHUNK])  # the motion model, vectorised over frames
         for k in range(len(j0)):
             dca1000.write_frames(
@@ -351,7 +351,7 @@ def simulate_session(
             "radar": {
                 "model": sim.radar.model,
                 "cfg": "radar/radar.cfg",
-                "adc": ["radar/adc_data.bin"],
+                "adc": ["radar/adc_data.bin"] if sim.radar.capture else [],
                 "lvds_order": None,
                 "timestamps": "radar/frame_times.csv",
                 "frame_rate_hz": 1.0 / cfg.frame_period_s,

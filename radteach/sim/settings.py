@@ -37,6 +37,7 @@ class RadarSimSettings:
     link: LinkBudget = field(default_factory=LinkBudget)
     clutter: ClutterSettings = field(default_factory=ClutterSettings)
     ghost: bool = False
+    capture: bool = True  # False: no DCA1000 capture is written (a camera-only session, for teacher training)
 
 
 @dataclass

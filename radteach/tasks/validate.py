@@ -20,8 +20,9 @@ def summary(session: Session) -> str:
     gt = ", ground truth" if session.meta.get("ground_truth") is not None else ""
     kind = "simulated" if session.simulated else "real"
     span = float(session.radar_times[-1] - session.radar_times[0]) if session.num_radar_frames > 1 else 0.0
+    capture = session.lvds_order if session.adc_paths else "no capture: camera-only"
     return (
-        f"radar {session.num_radar_frames} frames ({session.lvds_order}, {span:.3g} s), "
+        f"radar {session.num_radar_frames} frames ({capture}, {span:.3g} s), "
         f"camera {session.num_camera_frames} frames {width}x{height}, {kind}{gt}, tags: {tags}"
     )
 

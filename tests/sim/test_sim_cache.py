@@ -34,3 +34,20 @@ def test_key_depends_on_seed_and_environment():
     assert session_key(sim, env) != session_key(dataclasses.replace(sim, seed=1), env)
     assert session_key(sim, env) != session_key(sim, far)
     assert session_key(sim, env) == session_key(*settings())
+
+
+def test_a_camera_only_session_has_its_own_key_and_full_sessions_keep_theirs():
+    import hashlib
+    import json
+
+    from radteach.sim.cache import SIMULATOR_VERSION
+
+    sim, env = settings()
+    camera_only = dataclasses.replace(sim, radar=dataclasses.replace(sim.radar, capture=False))
+    assert session_key(camera_only, env) != session_key(sim, env)
+    # With a capture the key is that of the settings without the option, as before it existed.
+    before = dataclasses.asdict(sim)
+    del before["radar"]["capture"]
+    blob = json.dumps({"sim": before, "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
+                      sort_keys=True, default=str)
+    assert session_key(sim, env) == hashlib.sha256(blob.encode()).hexdigest()[:12]

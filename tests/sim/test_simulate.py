@@ -201,3 +201,18 @@ def test_multipath_ghost_appears_mirrored_in_the_side_wall(tmp_path):
         near = np.hypot(pts["x"] - mirrored_x, pts["y"] - torso[k, 1]) < 0.5
         counts[ghost] = int(near.sum())
     assert counts[False] <= 5 and counts[True] > 50
+
+
+def test_a_camera_only_session_has_the_same_camera_and_truth_and_no_capture(tmp_path):
+    args = ("sim.duration_s=1.5", "sim.num_people=2", "sim.seed=5")
+    full = make_session(tmp_path, "full", *args)
+    camera_only = make_session(tmp_path, "cam", *args, "sim.radar.capture=false")
+    d_full, d_cam = _digest(full), _digest(camera_only)
+    d_full.pop("session.json"), d_cam.pop("session.json")
+    assert "radar/adc_data.bin" in d_full and "radar/adc_data.bin" not in d_cam
+    d_full.pop("radar/adc_data.bin")
+    assert d_cam == d_full  # video, camera and radar frame times, truth and calibration byte for byte
+    session = load_session(camera_only)
+    assert session.adc_paths == () and session.num_radar_frames == load_session(full).num_radar_frames
+    with pytest.raises(DataFormatError, match="camera-only"):
+        session.radar_frames()
