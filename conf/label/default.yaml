@@ -7,7 +7,8 @@ abs_r: false                # hungarian: score |r| as the paper; false: signed r
 use_distance: true          # hungarian: add the ground distance to the cost and gate pairs on max_distance_m
 max_distance_m: 1.0         # largest mean ground distance camera vs radar over a window (m); also the gate of still pairs
 distance_weight: 0.5        # cost = (1 - score) + distance_weight * distance / max_distance_m
-still: gate                 # a pair where either track barely moves: gate (associate by position) | unlabeled
+still: gate                 # a pair where either track barely moves: gate (associate by position) | gate_both (not
+                            # when one clearly moves, >= 2 x min_motion_mps, and the other does not) | unlabeled
 min_motion_mps: 0.25        # a track moves if the speed implied by its position spread over a window >= this (m/s)
 smooth_windows: true        # the windows around a frame vote on its partner (false: one window decides)
 streaming: false            # causal mode: alignment and decisions never look ahead

@@ -29,6 +29,8 @@ spanning a step longer than ``max_gap_s`` (camera frames missing) are skipped.
    ``min_motion_mps`` and both displacement vectors have a spread of at least ``MIN_STEP_STD_M``
    (else r is undefined: never divided by ~0). If not, with ``still="gate"`` the pair may still be
    associated by position (mean ground distance over the window within ``max_distance_m``); with
+   ``still="gate_both"`` not when one track clearly moves and the other does not (`MISMATCH_FACTOR`:
+   a walker's radar track never takes a standing person's camera track because they are close); with
    ``still="unlabeled"`` it is not a candidate.
 4. **Assignment** per window (`assign_windows`):
    * ``assign="hungarian"`` (default): global one-to-one `scipy.optimize.linear_sum_assignment` over
@@ -81,6 +83,10 @@ _NOT_A_CANDIDATE = 1e9
 # Smallest spread of a displacement vector (m per step) for which r is computed; far above rounding
 # errors of positions of tens of metres, far below any real motion or sensor noise.
 MIN_STEP_STD_M = 1e-6
+# A pair is a mismatch (``still="gate_both"``) when one track moves at least this many times ``min_motion_mps``
+# and the other less than it: the margin keeps a standing person whose radar track jitters (about
+# sqrt(12)·σ / D, 0.35 m/s for σ = 0.1 m over 1 s) gateable with their still camera track.
+MISMATCH_FACTOR = 2.0
 
 
 def displacements(positions: np.ndarray) -> np.ndarray:
@@ -148,6 +154,9 @@ class PairWindows:
     r: float64 [P], combined Pearson r (0 where not ``moving``).
     moving: bool [P], both tracks moved at least ``min_motion_mps`` and r is defined.
     distance_m: float64 [P], mean ground distance between the two over the window (m).
+    one_moving: bool [P], one track moved at least ``MISMATCH_FACTOR · min_motion_mps`` while the other
+        moved less than ``min_motion_mps`` (with ``still="gate_both"`` such a pair is no candidate: one
+        person cannot walk for one sensor and stand for the other).
     """
 
     times: np.ndarray
@@ -160,6 +169,7 @@ class PairWindows:
     r: np.ndarray
     moving: np.ndarray
     distance_m: np.ndarray
+    one_moving: np.ndarray
 
     def __len__(self) -> int:
         return len(self.start)
@@ -224,7 +234,7 @@ def pair_windows(
     K = times.size
     empty = np.zeros(0, np.int64)
     out = PairWindows(times, n, grid.track_ids, np.asarray(radar_ids), empty, empty, empty,
-                      np.zeros(0), np.zeros(0, bool), np.zeros(0))  # fmt: skip
+                      np.zeros(0), np.zeros(0, bool), np.zeros(0), np.zeros(0, bool))  # fmt: skip
     if K < n or grid.track_ids.size == 0 or len(radar_ids) == 0:
         return out
     m = n - 1
@@ -236,7 +246,8 @@ def pair_windows(
     cam = _track_windows(grid.positions, n, duration)
     rad = _track_windows(radar_pos, n, duration)
     min_var = m * MIN_STEP_STD_M**2
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("start", "camera", "radar", "r", "moving", "distance_m")}
+    keys = ("start", "camera", "radar", "r", "moving", "distance_m", "one_moving")
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     for li, mi in zip(*np.nonzero(both), strict=True):
         starts = np.flatnonzero(cam_win[li] & rad_win[mi])
         lo, hi = starts[0], starts[-1] + n  # frames touched
@@ -247,11 +258,9 @@ def pair_windows(
         )
         var_c, var_r = cam.disp_var[li, starts], rad.disp_var[mi, starts]
         defined = (var_c >= min_var) & (var_r >= min_var)
-        moving = (
-            defined
-            & (cam.motion[li, starts] >= settings.min_motion_mps)
-            & (rad.motion[mi, starts] >= settings.min_motion_mps)
-        )
+        cam_moves = cam.motion[li, starts] >= settings.min_motion_mps
+        rad_moves = rad.motion[mi, starts] >= settings.min_motion_mps
+        moving = defined & cam_moves & rad_moves
         r = np.where(moving, np.clip(cross / np.sqrt(np.where(moving, var_c * var_r, 1.0)), -1.0, 1.0), 0.0)
         gap = np.linalg.norm(cam.raw[li, lo:hi] - rad.raw[mi, lo:hi], axis=-1)
         dist = _window_sums(gap[None], n)[0, idx] / n
@@ -261,6 +270,9 @@ def pair_windows(
         cols["r"].append(r)
         cols["moving"].append(moving)
         cols["distance_m"].append(dist)
+        clear = MISMATCH_FACTOR * settings.min_motion_mps
+        cam_clear, rad_clear = cam.motion[li, starts] >= clear, rad.motion[mi, starts] >= clear
+        cols["one_moving"].append((cam_clear & ~rad_moves) | (rad_clear & ~cam_moves))
     if cols["start"]:
         for key, parts in cols.items():
             setattr(out, key, np.concatenate(parts))
@@ -304,7 +316,9 @@ def assign_windows(pairs: PairWindows, settings: LabelSettings, threshold: bool 
     corr_ok = moving & ((score >= settings.min_abs_r) if threshold else True)
     if settings.assign == "hungarian" and settings.use_distance:
         corr_ok &= d <= dmax
-    gate_ok = ~moving & (d <= dmax) & (settings.still == "gate") & threshold
+    gate_ok = ~moving & (d <= dmax) & (settings.still != "unlabeled") & threshold
+    if settings.still == "gate_both":
+        gate_ok &= ~pairs.one_moving
     cand = np.flatnonzero(corr_ok | gate_ok)
     is_corr = corr_ok[cand]
     quality = np.where(is_corr, np.clip(score[cand], 0.0, 1.0), np.clip(1.0 - d[cand] / dmax, 0.0, 1.0))

@@ -43,7 +43,7 @@ from radteach.label.associate import (
 from radteach.validation import is_int, is_real
 
 ASSIGN_MODES = ("hungarian", "paper")
-STILL_MODES = ("gate", "unlabeled")
+STILL_MODES = ("gate", "gate_both", "unlabeled")
 
 
 @dataclass
@@ -58,7 +58,8 @@ class LabelSettings:
     max_distance_m: largest mean ground distance of a pair over a window (m, > 0); also the gate of
         still pairs.
     distance_weight: weight of ``distance / max_distance_m`` in the hungarian cost (>= 0).
-    still: "gate" (a pair where either barely moves is associated by position) or "unlabeled".
+    still: "gate" (a pair where either barely moves is associated by position), "gate_both" (the same,
+        except a pair where one track clearly moves and the other does not) or "unlabeled".
     min_motion_mps: a track moves in a window if the speed implied by the spread of its positions
         (`associate.window_motion`) is at least this (m/s, > 0); a pair where either does not is
         handled by ``still``.

@@ -10,6 +10,7 @@ from label_scenes import CAMERA_FPS, offset_scene
 from scipy.stats import pearsonr
 
 from radteach.label.associate import (
+    MISMATCH_FACTOR,
     PairWindows,
     WindowAssignments,
     assign_windows,
@@ -98,6 +99,7 @@ def table(rows, window=3, times=None):
         r=a[:, 3],
         moving=a[:, 4].astype(bool),
         distance_m=a[:, 5],
+        one_moving=np.zeros(len(a), bool),
     )
 
 
@@ -242,8 +244,8 @@ def test_pair_windows_equals_the_direct_formulas_on_every_window():
     settings = LabelSettings(window=n, min_motion_mps=0.3)
     pairs = pair_windows(CameraGrid(times, np.array([5, 6]), cam, 1 / CAMERA_FPS), np.array([8, 9]), rad, settings)
     assert len(pairs) > 0
-    for s, li, mi, r, moving, dist in zip(pairs.start, pairs.camera, pairs.radar, pairs.r, pairs.moving,
-                                          pairs.distance_m, strict=True):  # fmt: skip
+    for s, li, mi, r, moving, dist, one in zip(pairs.start, pairs.camera, pairs.radar, pairs.r, pairs.moving,
+                                               pairs.distance_m, pairs.one_moving, strict=True):  # fmt: skip
         cw, rw = cam[li, s : s + n], rad[mi, s : s + n]
         assert np.isfinite(cw).all() and np.isfinite(rw).all()
         corr = displacement_correlation(displacements(cw), displacements(rw), 1e-6)
@@ -252,6 +254,8 @@ def test_pair_windows_equals_the_direct_formulas_on_every_window():
         assert moving == expect_moving
         assert r == pytest.approx(float(corr.r) if expect_moving else 0.0, abs=1e-9)
         assert dist == pytest.approx(np.linalg.norm(cw - rw, axis=1).mean(), abs=1e-9)
+        speeds = sorted([window_motion(cw, duration), window_motion(rw, duration)])
+        assert one == (speeds[1] >= MISMATCH_FACTOR * 0.3 and speeds[0] < 0.3)
     # Every window where both tracks are present is listed once per pair.
     for li in range(2):
         for mi in range(2):

@@ -177,6 +177,22 @@ def test_a_person_standing_still_is_gated_by_position_or_left_unlabeled(still):
     np.testing.assert_allclose(out.distance_m[standing], 0.3, atol=0.02)
 
 
+@pytest.mark.parametrize("still", ["gate", "gate_both"])
+def test_a_walker_passing_a_person_only_the_camera_sees_is_not_gated_to_them_with_gate_both(still):
+    def stand(t):
+        return np.tile([2.0, 2.0], (np.size(t), 1))
+
+    # A person standing still is seen by the camera only (static: the radar's clutter removal takes them
+    # out); a walker seen by the radar only passes 0.3 m from them around t = 2.5 s.
+    walker = line((-0.5, 2.3), (1.0, 0.0))
+    radar, camera = scene([], camera_only=[stand], radar_only=[walker], cam_noise=0.003, radar_noise=0.005)
+    out = Labeler(LabelSettings(still=still, max_distance_m=1.0)).run(radar, camera, "passer-by")
+    if still == "gate":  # close enough for long enough: gated by position to the standing person
+        assert len(out) > 10 and out.gated.all() and (out.camera_track_id == 101).all()
+    else:  # it moves at 1 m/s while the camera track stands: no candidate
+        assert len(out) == 0
+
+
 def test_label_smoothing_averages_the_probabilities_along_the_track():
     walking, flicker = np.array([0.7, 0.3, 0.0, 0.0]), np.array([0.1, 0.9, 0.0, 0.0])
     probs = np.tile(walking, (TC.size, 1)).astype(np.float32)
