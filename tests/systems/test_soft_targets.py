@@ -150,6 +150,7 @@ def test_frame_loss_by_hand_ignores_unlabeled_rows_and_weights_by_confidence():
     assert float(unweighted._frame_loss(frame_logits, batch)) == pytest.approx(sum(per) / 2)
 
 
+@pytest.mark.filterwarnings("ignore:You are trying to `self.log\\(\\)`")
 def test_frame_loss_trains_the_frame_head_and_skips_a_student_without_one():
     from radteach.models.point_tcn import PointStatsTcn
 
