@@ -10,7 +10,8 @@ defaults:
   - _self_
 
 sessions:
-  count: 10                  # per environment (the same 10 for each seed): 4.5 GB of cached sessions each
+  count: 20                  # per environment, the same 20 for each seed (split 12 / 4 / 4): 9 GB of cached sessions
+                             # each; 10 gave 2 test sessions a seed and a spread of +-3 points (paper_tables.md)
 
 hydra:
   mode: MULTIRUN
