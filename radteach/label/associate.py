@@ -258,8 +258,8 @@ def pair_windows(
         )
         var_c, var_r = cam.disp_var[li, starts], rad.disp_var[mi, starts]
         defined = (var_c >= min_var) & (var_r >= min_var)
-        cam_moves = cam.motion[li, starts] >= settings.min_motion_mps
-        rad_moves = rad.motion[mi, starts] >= settings.min_motion_mps
+        cam_speed, rad_speed = cam.motion[li, starts], rad.motion[mi, starts]
+        cam_moves, rad_moves = cam_speed >= settings.min_motion_mps, rad_speed >= settings.min_motion_mps
         moving = defined & cam_moves & rad_moves
         r = np.where(moving, np.clip(cross / np.sqrt(np.where(moving, var_c * var_r, 1.0)), -1.0, 1.0), 0.0)
         gap = np.linalg.norm(cam.raw[li, lo:hi] - rad.raw[mi, lo:hi], axis=-1)
@@ -271,8 +271,7 @@ def pair_windows(
         cols["moving"].append(moving)
         cols["distance_m"].append(dist)
         clear = MISMATCH_FACTOR * settings.min_motion_mps
-        cam_clear, rad_clear = cam.motion[li, starts] >= clear, rad.motion[mi, starts] >= clear
-        cols["one_moving"].append((cam_clear & ~rad_moves) | (rad_clear & ~cam_moves))
+        cols["one_moving"].append(((cam_speed >= clear) & ~rad_moves) | ((rad_speed >= clear) & ~cam_moves))
     if cols["start"]:
         for key, parts in cols.items():
             setattr(out, key, np.concatenate(parts))
