@@ -29,12 +29,11 @@ from omegaconf import OmegaConf
 from radteach.camera.types import CameraTracks
 from radteach.config import compose, to_settings
 from radteach.eval.camera_truth import camera_truth, interpolate_joints
-from radteach.eval.label_truth import PELVIS, camera_rows_person, label_metrics, summarise_label_counts
+from radteach.eval.label_truth import PELVIS, camera_rows_person, summarise_label_counts
 from radteach.io.session import load_ground_truth, load_session
-from radteach.label.align import RadarTracks
-from radteach.label.labeler import Labeler, LabelSettings
+from radteach.label.labeler import LabelSettings
 from radteach.radar.track_frames import TrackFrames
-from radteach.tasks.prepare_sessions import _labels_on_rows, prepare_key
+from radteach.tasks.prepare_sessions import label_track_frames, measure_labels, prepared_folder
 
 
 def prepared_sessions(cache: str, env: str, seeds: range, cfg) -> list[tuple[Path, Path]]:
@@ -47,7 +46,7 @@ def prepared_sessions(cache: str, env: str, seeds: range, cfg) -> list[tuple[Pat
         if not found:
             raise SystemExit(f"{cache}: no cached session {env}_seed{s}_*, expected the job's cache_dir")
         session = Path(found[0])
-        prepared = session.parent / "prepared" / f"{session.name}_{prepare_key(session, prep_cfg)}"
+        prepared = prepared_folder(session.parent / "prepared", session, prep_cfg)
         if not prepared.is_dir():
             raise SystemExit(f"{prepared}: not prepared, expected a finished har_indoor run with these overrides")
         out.append((session, prepared))
@@ -85,12 +84,12 @@ def errors(run: Path, which: str) -> None:
     ds = dm.test_set
     bands = [0.25, 0.5, 1.0, 1.5, np.inf]
     count, wrong = np.zeros(len(bands), int), np.zeros(len(bands), int)
+    truth = [(load_ground_truth(pairs[i][0]), np.load(pairs[i][1] / "truth.npz")["person"]) for i in test_i]
     for i in range(len(ds)):
         s_i = int(ds.index[i][0])
         centre = ds.rows(i)[ds.window // 2]
-        session, prepared = pairs[test_i[s_i]]
-        person = np.load(prepared / "truth.npz")["person"][centre]
-        gt = load_ground_truth(session)
+        gt, row_person = truth[s_i]
+        person = row_person[centre]
         tc = float(ds.sessions[s_i].frames.t[centre])
         ts = tc + np.arange(-1.5, 1.5001, 0.05)
         act = interpolate_joints(gt, ts)[1][:, int(np.flatnonzero(gt.person_id == person)[0])]
@@ -187,12 +186,8 @@ def relabel(pairs: list[tuple[Path, Path]], overrides: list[str], env: str) -> N
         session, gt = load_session(session_dir), load_ground_truth(session_dir)
         tf = TrackFrames.load(prepared / "track_frames.npz")
         tracks = CameraTracks.load(prepared / "camera_tracks.npz")
-        radar = RadarTracks.from_columns(tf.columns(), where=session.name)
-        rows = _labels_on_rows(Labeler(settings).run(radar, tracks, session.name), tf)
-        xy = np.column_stack([tf.x, tf.y])
-        truth = camera_truth(session, gt)
-        counts.append(label_metrics(session, gt, tf.t, tf.frame, xy, rows["label"] >= 0, rows["label"],
-                                    rows["camera_track"], tracks, truth))  # fmt: skip
+        rows, _ = label_track_frames(tf, tracks, settings, session.name)
+        counts.append(measure_labels(session, gt, camera_truth(session, gt), tf, rows, tracks))
         act = np.load(prepared / "truth.npz")["activity"]
         walking, unknown = tracks.classes.index("walking"), tracks.classes.index("unknown")
         walking_as_unknown += int(np.sum((act == walking) & (rows["label"] == unknown)))

@@ -85,6 +85,28 @@ def _labels_on_rows(labeled, tf) -> dict[str, np.ndarray]:
     return out
 
 
+def label_track_frames(tf, tracks, settings, where: str) -> tuple[dict[str, np.ndarray], float | None]:
+    """The labeler on a session's radar track frames and camera tracks: (rows aligned with ``tf``, the
+    residual clock offset it removed, s); every row unlabeled and no offset when either side is empty."""
+    from radteach.label.align import RadarTracks
+    from radteach.label.labeler import Labeler
+
+    radar = RadarTracks.from_columns(tf.columns(), where=where)
+    if not (len(radar) and len(tracks)):
+        return _empty_rows(len(tf), len(tracks.classes)), None
+    labeled = Labeler(settings).run(radar, tracks, where=where)
+    return _labels_on_rows(labeled, tf), float(labeled.offset_s)
+
+
+def measure_labels(session, gt, truth, tf, rows: dict[str, np.ndarray], tracks) -> dict[str, float]:
+    """`eval.label_truth.label_metrics` counts of labelled rows against the ground truth."""
+    from radteach.eval.label_truth import label_metrics
+
+    xy = np.column_stack([tf.x, tf.y])
+    return label_metrics(session, gt, tf.t, tf.frame, xy, rows["label"] >= 0, rows["label"], rows["camera_track"],
+                         tracks, truth)  # fmt: skip
+
+
 def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     """Do steps 1–4 of the module docstring for one session into the new folder ``out_path``."""
     import cv2
@@ -93,11 +115,10 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
 
     from radteach.config import to_settings
     from radteach.eval.camera_truth import camera_truth
-    from radteach.eval.label_truth import label_metrics, radar_rows_truth
+    from radteach.eval.label_truth import radar_rows_truth
     from radteach.eval.teacher_eval import evaluate_session
     from radteach.io.session import load_ground_truth, load_session
-    from radteach.label.align import RadarTracks
-    from radteach.label.labeler import Labeler, LabelSettings
+    from radteach.label.labeler import LabelSettings
     from radteach.radar.pipeline import RadarSettings
     from radteach.radar.track_frames import track_frames
     from radteach.tasks.common import build_teacher
@@ -129,30 +150,15 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
         teacher_result, tracks = None, teacher.run(session)
     tracks.save(partial / "camera_tracks.npz")
 
-    radar = RadarTracks.from_columns(tf.columns(), where=session.name)
     settings = to_settings(LabelSettings, cfg["label"], "label")
     evaluation: dict[str, Any] = {"session": session.name}
     for name, assign in (("labels", settings.assign), ("labels_paper", "paper")):
-        if len(radar) and len(tracks):
-            labeled = Labeler(dataclasses.replace(settings, assign=assign)).run(radar, tracks, where=session.name)
-            rows = _labels_on_rows(labeled, tf)
-            evaluation[f"{name}_offset_s"] = float(labeled.offset_s)
-        else:
-            rows = _empty_rows(len(tf), len(tracks.classes))
+        rows, offset_s = label_track_frames(tf, tracks, dataclasses.replace(settings, assign=assign), session.name)
+        if offset_s is not None:
+            evaluation[f"{name}_offset_s"] = offset_s
         np.savez_compressed(partial / f"{name}.npz", **rows)
         if gt is not None:
-            evaluation[name] = label_metrics(
-                session,
-                gt,
-                tf.t,
-                tf.frame,
-                np.column_stack([tf.x, tf.y]),
-                rows["label"] >= 0,
-                rows["label"],
-                rows["camera_track"],
-                tracks,
-                truth,
-            )
+            evaluation[name] = measure_labels(session, gt, truth, tf, rows, tracks)
     if gt is not None:
         person, activity = radar_rows_truth(tf.t, np.column_stack([tf.x, tf.y]), gt)
         np.savez_compressed(partial / "truth.npz", person=person, activity=activity)
@@ -166,6 +172,11 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     return out_path
 
 
+def prepared_folder(cache_dir: Path, session: Path, cfg: dict) -> Path:
+    """``session``'s prepared folder for ``cfg`` (its ``radar``, ``teacher``, ``label``) in ``cache_dir``."""
+    return Path(cache_dir) / f"{Path(session).name}_{prepare_key(Path(session), cfg)}"
+
+
 def prepare_sessions(
     sessions: Sequence[Path],
     cfg: dict,
@@ -176,6 +187,6 @@ def prepare_sessions(
     """Prepared folders for ``sessions`` (in order), computing the missing ones in ``workers`` processes."""
     cache_dir = Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
-    outs = [cache_dir / f"{Path(s).name}_{prepare_key(Path(s), cfg)}" for s in sessions]
+    outs = [prepared_folder(cache_dir, Path(s), cfg) for s in sessions]
     compute_missing(prepare_session, sessions, cfg, outs, "eval.json", workers, on_done)
     return outs
