@@ -18,3 +18,5 @@ estimate_offset: false      # estimate a residual camera-minus-radar clock offse
 offset_range_s: 0.5         # search the offset in +-this (s)
 offset_step_s: null         # trial offset step (s); null: the camera's median frame period
 label_smoothing_s: 0.0      # average class probabilities along a radar track over this window (s; 0 = off)
+extend_s: 0.0               # a pair, once associated, also labels the radar track's undecided frames up to this far (s)
+                            # from its nearest decision where the two tracks stay within max_distance_m (0 = off)

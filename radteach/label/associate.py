@@ -55,6 +55,13 @@ spanning a step longer than ``max_gap_s`` (camera frames missing) are skipped.
    where the votes of two radar tracks pick the same camera track, only the stronger
    (``agreement · quality``) is kept.
 
+6. **Extension** (`extend_decisions`, ``extend_s`` > 0): a pair decided at some frames of a radar track
+   also holds at the track's undecided frames up to ``extend_s`` away from its nearest decision (streaming:
+   only after it), where the camera track is present within ``max_distance_m`` of the radar track and no
+   other radar track holds that camera track. Correlation windows need ``n`` frames of both tracks and a
+   clear motion, so they leave gaps at track ends and in short weak stretches; the pair, once found, is
+   still the same two people there.
+
 `estimate_offset` finds a residual camera-minus-radar clock offset by maximising the mean correlation
 score of the assignment over a grid of trial offsets, with a parabolic refinement of the peak.
 """
@@ -530,6 +537,71 @@ def decide_frames(
         keep = np.sort(order[first])
         out = FrameDecisions(**{f: getattr(out, f)[keep] for f in FrameDecisions.__dataclass_fields__})
     return out
+
+
+def extend_decisions(
+    decisions: FrameDecisions,
+    grid: CameraGrid,
+    radar_pos: np.ndarray,
+    max_frames: int,
+    max_distance_m: float,
+    streaming: bool,
+) -> FrameDecisions:
+    """``decisions`` plus each radar track's undecided frames within ``max_frames`` of a decision (step 6).
+
+    An extended frame takes the partner, quality and agreement of the radar track's nearest decided frame
+    (streaming: the newest before it), r = 0, ``gated`` true and its own distance; it needs the radar
+    track and that camera track present there, at most ``max_distance_m`` apart, and the camera track
+    free of other radar tracks' decisions. Where two radar tracks would extend onto the same camera track
+    at a frame, the one nearer (in frames) to its decision keeps it.
+    """
+    fields = FrameDecisions.__dataclass_fields__
+    if max_frames <= 0 or len(decisions) == 0:
+        return decisions
+    M, K = radar_pos.shape[:2]
+    taken = np.zeros((grid.track_ids.size, K), bool)
+    taken[decisions.camera, decisions.frame] = True
+    src = np.full((M, K), -1, np.int64)
+    src[decisions.radar, decisions.frame] = np.arange(len(decisions))
+    new: dict[str, list[np.ndarray]] = {f: [] for f in fields}
+    reach: list[np.ndarray] = []
+    k = np.arange(K)
+    for m in np.unique(decisions.radar):
+        decided = np.flatnonzero(src[m] >= 0)
+        # nearest decided frame before and after every frame
+        i = np.searchsorted(decided, k, side="right") - 1
+        before = np.where(i >= 0, decided[np.maximum(i, 0)], -(10**9))
+        j = np.searchsorted(decided, k, side="left")
+        after = np.where(j < decided.size, decided[np.minimum(j, decided.size - 1)], 10**9)
+        use_after = (after - k < k - before) & (not streaming)
+        nearest = np.where(use_after, after, before)
+        gap = np.abs(nearest - k)
+        cand = np.flatnonzero((src[m] < 0) & (gap <= max_frames) & np.isfinite(radar_pos[m]).all(axis=1))
+        if cand.size == 0:
+            continue
+        d = src[m, nearest[cand]]
+        cam = decisions.camera[d]
+        dist = np.linalg.norm(grid.positions[cam, cand] - radar_pos[m, cand], axis=1)
+        ok = np.isfinite(dist) & (dist <= max_distance_m) & ~taken[cam, cand]
+        cand, d, cam, dist = cand[ok], d[ok], cam[ok], dist[ok]
+        if cand.size == 0:
+            continue
+        new["frame"].append(cand)
+        new["radar"].append(np.full(cand.size, m, np.int64))
+        new["camera"].append(cam)
+        new["r"].append(np.zeros(cand.size))
+        new["quality"].append(decisions.quality[d])
+        new["agreement"].append(decisions.agreement[d])
+        new["gated"].append(np.ones(cand.size, bool))
+        new["distance_m"].append(dist)
+        reach.append(gap[cand])
+    if not reach:
+        return decisions
+    added = {f: np.concatenate(v) for f, v in new.items()}
+    order = np.lexsort((np.concatenate(reach), added["camera"], added["frame"]))  # one radar track per camera frame
+    first = np.r_[True, (np.diff(added["frame"][order]) != 0) | (np.diff(added["camera"][order]) != 0)]
+    keep = order[first]
+    return FrameDecisions(**{f: np.concatenate([getattr(decisions, f), added[f][keep]]) for f in fields})
 
 
 @dataclass

@@ -38,6 +38,7 @@ from radteach.label.associate import (
     assign_windows,
     decide_frames,
     estimate_offset,
+    extend_decisions,
     pair_windows,
 )
 from radteach.validation import is_int, is_real
@@ -71,6 +72,9 @@ class LabelSettings:
     estimate_offset: estimate a residual camera-minus-radar clock offset and remove it.
     offset_range_s: search the offset in ±this (s, > 0).
     offset_step_s: trial offset step (s, > 0); None: the camera's median frame period.
+    extend_s: an established pair also labels the radar track's undecided frames up to this far from its
+        nearest decision, where the two tracks stay within ``max_distance_m`` (`associate.extend_decisions`;
+        s, >= 0; 0 = off).
     label_smoothing_s: average the class probabilities along a radar track over this time window
         (centred; trailing when streaming), within runs of the same partner (s, >= 0; 0 = off).
     """
@@ -92,6 +96,7 @@ class LabelSettings:
     offset_range_s: float = 0.5
     offset_step_s: float | None = None
     label_smoothing_s: float = 0.0
+    extend_s: float = 0.0
 
     def __post_init__(self) -> None:
         where = "label"
@@ -113,6 +118,7 @@ class LabelSettings:
             ("max_gap_s", True, "s"),
             ("offset_range_s", True, "s"),
             ("label_smoothing_s", False, "s"),
+            ("extend_s", False, "s"),
         )
         for name, strict, unit in checks:
             value = getattr(self, name)
@@ -341,6 +347,9 @@ class Labeler:
         decisions = decide_frames(
             chosen, grid.times.size, s.window, s.streaming, s.smooth_windows, one_to_one=s.assign == "hungarian"
         )
+        if s.extend_s > 0:
+            reach = int(round(s.extend_s / grid.frame_period_s)) if grid.frame_period_s > 0 else 0
+            decisions = extend_decisions(decisions, grid, radar_pos, reach, s.max_distance_m, s.streaming)
 
         rows = self._label_samples(radar_tracks, camera, offset_s, grid.times, radar_ids, grid.track_ids, decisions)
         return LabeledSet(

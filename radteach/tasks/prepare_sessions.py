@@ -43,13 +43,24 @@ def _weights_digest(teacher_cfg: dict) -> str:
     return h.hexdigest()
 
 
+# Options added after prepared folders existed, with the value that leaves the output as it was: at that
+# value they stay out of the key, so the folders prepared before them keep their names.
+_NEUTRAL_LATER_OPTIONS = {"label": {"extend_s": 0.0}}
+
+
+def _without_neutral(group: str, settings: dict) -> dict:
+    neutral = _NEUTRAL_LATER_OPTIONS.get(group, {})
+    return {k: v for k, v in settings.items() if not (k in neutral and v == neutral[k])}
+
+
 def prepare_key(session: Path, cfg: dict) -> str:
+    """12 hex digits of the SHA-256 of the session's name, the stage settings and the teacher's weights."""
     blob = json.dumps(
         {
             "session": session.name,
             "radar": cfg["radar"],
             "teacher": cfg["teacher"],
-            "label": cfg["label"],
+            "label": _without_neutral("label", cfg["label"]),
             "weights": _weights_digest(cfg["teacher"]),
             "version": 1,
         },

@@ -9,8 +9,10 @@ import pytest
 from label_scenes import CAMERA_FPS, offset_scene
 from scipy.stats import pearsonr
 
+from radteach.label.align import CameraGrid
 from radteach.label.associate import (
     MISMATCH_FACTOR,
+    FrameDecisions,
     PairWindows,
     WindowAssignments,
     assign_windows,
@@ -18,6 +20,7 @@ from radteach.label.associate import (
     displacement_correlation,
     displacements,
     estimate_offset,
+    extend_decisions,
     pair_windows,
     refine_peak,
     window_motion,
@@ -231,7 +234,6 @@ def test_one_to_one_keeps_the_stronger_of_two_radar_tracks_voting_for_one_camera
 
 
 def test_pair_windows_equals_the_direct_formulas_on_every_window():
-    from radteach.label.align import CameraGrid
 
     rng = np.random.default_rng(7)
     K, n = 60, 7
@@ -264,3 +266,48 @@ def test_pair_windows_equals_the_direct_formulas_on_every_window():
             got = pairs.start[(pairs.camera == li) & (pairs.radar == mi)].tolist()
             assert got == expected
     assert (~pairs.moving[pairs.radar == 0]).any()  # the still stretch is not "moving"
+
+
+def decisions_at(frames: range, radar: int, camera: int, quality: float = 0.8) -> FrameDecisions:
+    k = np.array(list(frames), np.int64)
+    one = np.ones(k.size)
+    return FrameDecisions(k, np.full(k.size, radar), np.full(k.size, camera), 0.5 * one, quality * one, one,
+                          np.zeros(k.size, bool), 0.1 * one)  # fmt: skip
+
+
+def test_extension_carries_a_pair_to_nearby_undecided_frames_within_the_distance_gate():
+    K = 20
+    times = np.arange(K) / 10.0
+    walk = np.column_stack([0.1 * np.arange(K), np.full(K, 3.0)])  # camera track 0 walks along x
+    grid = CameraGrid(times, np.array([7]), walk[None].copy(), 0.1)
+    radar = np.stack([walk + [0.0, 0.2], np.full((K, 2), np.nan)])  # radar 0 follows 0.2 m aside; radar 1 absent
+    radar[0, 11] = walk[11] + [0.0, 1.5]  # one frame beyond the 1 m gate
+    radar[0, :1] = np.nan  # the radar track starts at frame 1
+    base = decisions_at(range(5, 10), radar=0, camera=0)
+    out = extend_decisions(base, grid, radar, max_frames=4, max_distance_m=1.0, streaming=False)
+    added = out.frame[len(base) :]
+    assert sorted(added.tolist()) == [1, 2, 3, 4, 10, 12, 13]  # frame 0: no radar; 11: too far; 14: > 4 frames
+    assert (out.camera[len(base) :] == 0).all() and out.gated[len(base) :].all() and (out.r[len(base) :] == 0).all()
+    np.testing.assert_allclose(out.quality[len(base) :], 0.8)
+    np.testing.assert_allclose(out.distance_m[len(base) :], 0.2, atol=1e-12)
+    # streaming never looks ahead: only the frames after the decisions
+    causal = extend_decisions(base, grid, radar, max_frames=4, max_distance_m=1.0, streaming=True)
+    assert sorted(causal.frame[len(base) :].tolist()) == [10, 12, 13]
+    # off: the decisions stay as they are
+    assert len(extend_decisions(base, grid, radar, 0, 1.0, False)) == len(base)
+
+
+def test_extension_leaves_a_camera_track_held_by_another_radar_track_and_gives_a_contested_frame_to_the_nearer():
+    K = 12
+    grid = CameraGrid(np.arange(K) / 10.0, np.array([0]), np.zeros((1, K, 2)), 0.1)
+    radar = np.zeros((2, K, 2))  # both radar tracks sit on the camera track
+    base = decisions_at(range(0, 3), radar=0, camera=0)
+    other = decisions_at(range(9, 11), radar=1, camera=0)
+    both = FrameDecisions(
+        *(np.concatenate([getattr(base, f), getattr(other, f)]) for f in FrameDecisions.__dataclass_fields__)
+    )
+    out = extend_decisions(both, grid, radar, max_frames=4, max_distance_m=1.0, streaming=False)
+    owner = {int(f): int(m) for f, m in zip(out.frame, out.radar, strict=True)}
+    # each camera frame has one radar track; frames 3..8 go to the radar track whose decision is nearer
+    assert len(owner) == len(out.frame) == K
+    assert [owner[k] for k in range(K)] == [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]

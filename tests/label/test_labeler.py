@@ -177,6 +177,25 @@ def test_a_person_standing_still_is_gated_by_position_or_left_unlabeled(still):
     np.testing.assert_allclose(out.distance_m[standing], 0.3, atol=0.02)
 
 
+def test_extension_carries_an_association_about_extend_s_into_a_stretch_the_windows_leave_unlabeled():
+    def walk_then_stand(t):
+        t = np.asarray(t, float)
+        return np.column_stack([np.minimum(t, 3.0), np.full(t.size, 2.0)])  # walks 1 m/s for 3 s, then stands
+
+    radar, camera = scene([walk_then_stand], cam_noise=0.003, radar_noise=0.005)
+    plain = Labeler(LabelSettings(still="unlabeled")).run(radar, camera, "walk, stand")
+    extended = Labeler(LabelSettings(still="unlabeled", extend_s=1.0)).run(radar, camera, "walk, stand")
+    last = plain.t.max()
+    assert 2.5 < last < 4.0  # the correlation windows end about where the person stops
+    pairs = lambda out: set(zip(out.t.tolist(), out.label.tolist(), strict=True))  # noqa: E731
+    assert pairs(plain) <= pairs(extended)
+    added = np.setdiff1d(extended.t, plain.t)
+    reach = 1.0 + 1.5 / CAMERA_FPS  # extend_s, plus the camera frame that decides a radar sample
+    assert (added > last).any() and added.max() <= last + reach
+    assert (np.abs(added[:, None] - plain.t[None]).min(axis=1) <= reach).all()  # also fills gaps while walking
+    assert (extended.camera_track_id == 1).all() and extended.gated[np.isin(extended.t, added)].all()
+
+
 @pytest.mark.parametrize("still", ["gate", "gate_both"])
 def test_a_walker_passing_a_person_only_the_camera_sees_is_not_gated_to_them_with_gate_both(still):
     def stand(t):
@@ -375,6 +394,7 @@ def test_default_yaml_lists_every_setting_with_a_comment_and_builds_the_defaults
         ({"offset_step_s": 0.0}, "label.offset_step_s"),
         ({"offset_step_s": 0.8}, "label.offset_step_s"),
         ({"label_smoothing_s": -0.1}, "label.label_smoothing_s"),
+        ({"extend_s": -1.0}, "label.extend_s"),
         ({"windw": 15}, "label.windw"),
         ({"window": "many"}, "label.window"),
     ],
