@@ -116,3 +116,16 @@ def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     assert "| outdoor_near | 1 |" in (sweep / "paper_tables.md").read_text()
     assert (sweep / "figure8.png").is_file()
+
+
+def test_prepare_key_leaves_out_later_options_at_their_neutral_value_only(tmp_path):
+    from radteach.tasks.prepare_sessions import prepare_key
+
+    cfg = {"radar": {"window": "hann"}, "teacher": {}, "label": {"window": 15}}
+    session = tmp_path / "indoor_normal_seed0_abc"
+    before = prepare_key(session, cfg)  # a config from before label.extend_s existed
+    off = {**cfg, "label": {"window": 15, "extend_s": 0.0}}
+    on = {**cfg, "label": {"window": 15, "extend_s": 1.0}}
+    assert prepare_key(session, off) == before
+    assert prepare_key(session, on) != before
+    assert prepare_key(session, {**cfg, "label": {"window": 16}}) != before
