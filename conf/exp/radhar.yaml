@@ -7,7 +7,11 @@ defaults:
   - override /student: point_tcn
   - override /data: radhar
 baselines: [hgb, svm, mlp, cnn_bilstm]
-ensemble: hgb                # also the student averaged with HGB (weight chosen on validation): ensemble/test_acc
+refit: true                  # the student tested is trained again on all training files (validation files too), same 12
+                             # epochs: held out 0.984 / 0.985 / 0.983 (seeds 0 / 1 / 2) vs 0.966 / 0.982 / 0.974 for the
+                             # validated fit's best epoch (experiments/radhar.md, session 13)
+ensemble: hgb                # also the student averaged with HGB (weight chosen on validation, by the validated fit):
+                             # ensemble/test_acc
 optimizer:
   lr: 0.003
   weight_decay: 0.05

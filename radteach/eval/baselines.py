@@ -68,6 +68,8 @@ def hgb_baseline(train: RadharWindows, val: RadharWindows, test: RadharWindows |
 
     def acc(ds: RadharWindows) -> float:
         x, y = window_feature_matrix(ds)
+        if not len(y):  # no validation files (a refit on all of them)
+            return float("nan")
         with threadpool_limits(limits=threads, user_api="openmp"):
             return float((model.predict(x) == y).mean())
 

@@ -49,25 +49,31 @@ def file_accuracy(pred: np.ndarray, labels: np.ndarray, files: Sequence[str]) ->
 
 
 def ensemble_metrics(
-    student: tuple[np.ndarray, np.ndarray],
-    other: tuple[np.ndarray, np.ndarray],
-    val_labels: np.ndarray,
+    student: tuple[np.ndarray | None, np.ndarray],
+    other: tuple[np.ndarray | None, np.ndarray],
+    val_labels: np.ndarray | None,
     test_labels: np.ndarray,
     test_files: Sequence[str],
+    weight: float | None = None,
 ) -> dict[str, float]:
     """student, other: (validation, test) probabilities [W, C] of each model on the same windows in the same
-    order; the weight from the validation windows, the figures of the test windows."""
+    order; the weight from the validation windows (or ``weight``, chosen before: the validation entries are then
+    unused and ``ensemble/val_acc`` is left out), the figures of the test windows."""
     for name, (val, test) in (("student", student), ("baseline", other)):
-        if len(val) != len(val_labels) or len(test) != len(test_labels):
+        if (weight is None and len(val) != len(val_labels)) or len(test) != len(test_labels):
             raise DataFormatError(
-                f"ensemble: {name} has {len(val)} / {len(test)} validation / test windows, "
-                f"expected {len(val_labels)} / {len(test_labels)}"
+                f"ensemble: {name} has {None if val is None else len(val)} / {len(test)} validation / test windows, "
+                f"expected {None if val_labels is None else len(val_labels)} / {len(test_labels)}"
             )
-    w, val_acc = choose_weight(student[0], other[0], val_labels)
-    pred = (w * student[1] + (1 - w) * other[1]).argmax(1)
-    return {
-        "ensemble/weight": w,
-        "ensemble/val_acc": val_acc,
-        "ensemble/test_acc": float(np.mean(pred == test_labels)),
-        "ensemble/test_file_acc": file_accuracy(pred, test_labels, test_files),
-    }
+    out = {}
+    if weight is None:
+        weight, out["ensemble/val_acc"] = choose_weight(student[0], other[0], val_labels)
+    pred = (weight * student[1] + (1 - weight) * other[1]).argmax(1)
+    out.update(
+        {
+            "ensemble/weight": float(weight),
+            "ensemble/test_acc": float(np.mean(pred == test_labels)),
+            "ensemble/test_file_acc": file_accuracy(pred, test_labels, test_files),
+        }
+    )
+    return out

@@ -77,9 +77,9 @@ def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> di
     return fit_system(cfg, datamodule, out, prefix)[0]
 
 
-def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
+def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: bool = True):
     """`fit_and_test`'s metrics and the trained `ClassificationSystem` (the best checkpoint's weights
-    when a test ran)."""
+    when a test ran); ``test=False`` skips the test."""
     import lightning as L
     from hydra.utils import get_class
 
@@ -101,13 +101,21 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
     scheduler = scheduler_from_config(cfg, datamodule, trainer_cfg)
     per_step = scheduler is not None and "total_steps" in cfg.scheduler
     system_options = OmegaConf.to_container(cfg.system, resolve=True)
-    system = ClassificationSystem(model=model, class_names=datamodule.class_names,
-                                  optimizer=instantiate(cfg.optimizer), scheduler=scheduler,
-                                  scheduler_interval="step" if per_step else "epoch", **system_options)
+    system = ClassificationSystem(
+        model=model,
+        class_names=datamodule.class_names,
+        optimizer=instantiate(cfg.optimizer),
+        scheduler=scheduler,
+        scheduler_interval="step" if per_step else "epoch",
+        **system_options,
+    )
     run_dir = out / prefix.strip("/") if prefix else out
     ckpt_dir = {"dirpath": str(run_dir / "checkpoints")}
-    callbacks = [instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {}))
-                 for c in (cfg.get("callbacks") or {}).values() if c is not None]
+    callbacks = [
+        instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {}))
+        for c in (cfg.get("callbacks") or {}).values()
+        if c is not None
+    ]
     logger = instantiate(cfg.logger, save_dir=str(run_dir)) if cfg.get("logger") else False
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=logger, default_root_dir=str(run_dir))
     trainer.fit(system, datamodule=datamodule)
@@ -119,52 +127,108 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = ""):
     metrics.update({k: _scalar(v) for k, v in trainer.callback_metrics.items() if k.startswith("train/")})
     if checkpoint is not None and checkpoint.best_model_score is not None:
         metrics["val/best_acc"] = _scalar(checkpoint.best_model_score)
-    if getattr(datamodule, "has_test", bool(getattr(datamodule, "test_root", None))):
+    if test and getattr(datamodule, "has_test", bool(getattr(datamodule, "test_root", None))):
         datamodule.setup("test")
         results = trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)[0]
         metrics.update({k: _scalar(v) for k, v in results.items()})
         confusion = getattr(system, "last_confusion", {}).get("test")
         if confusion is not None:
-            save_confusion(confusion, datamodule.class_names, out / f"confusion_{prefix.replace('/', '_')}test.png",
-                           title=f"{type(model).__name__} on the test set")
+            save_confusion(
+                confusion,
+                datamodule.class_names,
+                out / f"confusion_{prefix.replace('/', '_')}test.png",
+                title=f"{type(model).__name__} on the test set",
+            )
     return {f"{prefix}{k}": v for k, v in metrics.items()}, system
 
 
-def ensemble_with_hgb(system, datamodule, hgb) -> dict[str, float]:
-    """`radteach.eval.ensemble` of the trained student and the fitted gradient-boosting baseline ``hgb``,
-    weight chosen on the validation windows."""
+def _student_and_hgb(system, datamodule, hgb, split: str):
+    """(student probabilities, HGB probabilities, labels, files) of the ``split`` windows, in one order."""
     from radteach.data.radhar import RadharWindows, window_feature_matrix
     from radteach.errors import DataFormatError
-    from radteach.eval.ensemble import ensemble_metrics, window_probs
+    from radteach.eval.ensemble import window_probs
 
-    def probs(recordings, loader):
-        student, labels = window_probs(system.eval_model(), loader)
-        windows = RadharWindows(recordings, length=datamodule.window, stride=datamodule.stride)
-        x, y = window_feature_matrix(windows)
-        if not np.array_equal(labels, y):
-            raise DataFormatError("ensemble: the student's and the baseline's windows differ in order or number")
-        files = [str(windows.recordings[r].path) for r in windows.index[:, 0]]
-        return student, hgb.predict_proba(x), labels, files
+    student, labels = window_probs(system.eval_model(), getattr(datamodule, f"{split}_dataloader")())
+    recordings = getattr(datamodule, f"{split}_recordings")
+    windows = RadharWindows(recordings, length=datamodule.window, stride=datamodule.stride)
+    x, y = window_feature_matrix(windows)
+    if not np.array_equal(labels, y):
+        raise DataFormatError("ensemble: the student's and the baseline's windows differ in order or number")
+    files = [str(windows.recordings[r].path) for r in windows.index[:, 0]]
+    return student, hgb.predict_proba(x), labels, files
 
-    val_student, val_hgb, val_labels, _ = probs(datamodule.val_recordings, datamodule.val_dataloader())
-    test_student, test_hgb, test_labels, files = probs(datamodule.test_recordings, datamodule.test_dataloader())
+
+def ensemble_with_hgb(system, datamodule, hgb, weight: float | None = None) -> dict[str, float]:
+    """`radteach.eval.ensemble` of the trained student and the fitted gradient-boosting baseline ``hgb``,
+    weight chosen on the validation windows, or ``weight`` when chosen before (a refit student's)."""
+    from radteach.eval.ensemble import ensemble_metrics
+
+    test_student, test_hgb, test_labels, files = _student_and_hgb(system, datamodule, hgb, "test")
+    if weight is not None:
+        return ensemble_metrics((None, test_student), (None, test_hgb), None, test_labels, files, weight=weight)
+    val_student, val_hgb, val_labels, _ = _student_and_hgb(system, datamodule, hgb, "val")
     return ensemble_metrics((val_student, test_student), (val_hgb, test_hgb), val_labels, test_labels, files)
 
 
+def refit_config(cfg: DictConfig) -> DictConfig:
+    """``cfg`` for training again on all training files: no validation split, no callback watching it,
+    the same epochs (the final averaged weights are tested)."""
+    from omegaconf import open_dict
+
+    from radteach.errors import ConfigError
+
+    if "val_fraction" not in cfg.data:
+        raise ConfigError(f"refit is true but data ({cfg.data._target_}) has no val_fraction, expected a data "
+                          "module that splits validation files off the training root")  # fmt: skip
+    out = cfg.copy()
+    with open_dict(out):
+        out.data.val_fraction = 0.0
+        out.callbacks = {k: c for k, c in (cfg.get("callbacks") or {}).items()
+                         if c is not None and not str(c.get("monitor", "")).startswith("val/")}  # fmt: skip
+        out.trainer.limit_val_batches = 0
+    return out
+
+
 def train_student(cfg: DictConfig) -> dict[str, float]:
-    """The default job: train one student on ``cfg.data``, test it, run the baselines beside it."""
+    """The default job: train one student on ``cfg.data``, test it, run the baselines beside it.
+
+    With ``refit`` the student (and the ensemble's HGB) is trained again, for the same epochs, on the training
+    and validation files together, and that one is tested; the validated fit's figures get ``validated/``.
+    The baselines stay on the validated fit's training files.
+    """
+    from radteach.eval import baselines
+
     out = run_folder(cfg)
+    refit = bool(cfg.get("refit"))
     datamodule = instantiate(cfg.data)
-    metrics, system = fit_system(cfg, datamodule, out)
+    first = "validated/" if refit else ""
+    metrics, system = fit_system(cfg, datamodule, out, prefix=first, test=not refit)
+    if refit and getattr(datamodule, "test_root", None):
+        datamodule.setup("test")  # the baselines are tested beside the validated fit
     baseline_metrics, models = run_baselines(cfg, datamodule)
     metrics.update(baseline_metrics)
-    if cfg.get("ensemble") == "hgb" and getattr(datamodule, "test_recordings", None):
-        from radteach.eval import baselines
-
+    ensemble = cfg.get("ensemble") == "hgb" and getattr(datamodule, "test_root", None)
+    hgb_options = _baseline_options(cfg, "hgb")
+    if ensemble:
         hgb = models.get("hgb")
         if hgb is None:  # not among the baselines: fitted for the ensemble alone
-            hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **_baseline_options(cfg, "hgb"))["model"]
-        metrics.update(ensemble_with_hgb(system, datamodule, hgb))
+            hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]
+        if refit:
+            from radteach.eval.ensemble import choose_weight
+
+            val_student, val_hgb, val_labels, _ = _student_and_hgb(system, datamodule, hgb, "val")
+            weight, val_acc = choose_weight(val_student, val_hgb, val_labels)
+            metrics.update({"validated/ensemble/weight": weight, "validated/ensemble/val_acc": val_acc})
+        else:
+            metrics.update(ensemble_with_hgb(system, datamodule, hgb))
+    if refit:
+        refit_cfg = refit_config(cfg)
+        datamodule = instantiate(refit_cfg.data)
+        refit_metrics, system = fit_system(refit_cfg, datamodule, out)
+        metrics.update(refit_metrics)
+        if ensemble:
+            hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]
+            metrics.update(ensemble_with_hgb(system, datamodule, hgb, weight=metrics["validated/ensemble/weight"]))
     return metrics
 
 

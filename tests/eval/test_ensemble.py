@@ -31,3 +31,10 @@ def test_test_windows_use_the_validation_weight_and_files_vote():
 def test_windows_that_do_not_line_up_are_refused():
     with pytest.raises(DataFormatError, match="baseline has 2 / 3"):
         ensemble_metrics((STUDENT, STUDENT), (BASELINE[:2], BASELINE), LABELS, LABELS, ["a"] * 3)
+
+
+def test_a_weight_chosen_before_is_applied_without_validation_windows():
+    # w = 0.8 is right on windows 0 and 1 only: window 0 needs w > 0.105, window 2 needs w < 0.467
+    metrics = ensemble_metrics((None, STUDENT), (None, BASELINE), None, LABELS, ["a", "b", "c"], weight=0.8)
+    assert metrics == {"ensemble/weight": 0.8, "ensemble/test_acc": pytest.approx(2 / 3),
+                       "ensemble/test_file_acc": pytest.approx(2 / 3)}  # fmt: skip

@@ -38,14 +38,38 @@ def compose_train(roots, out: Path, *overrides: str):
 def test_radhar_experiment_smoke(roots, tmp_path):
     metrics = train(compose_train(roots, tmp_path / "run"))  # the experiment as written, baselines included
     saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    assert saved == pytest.approx(metrics)
+    assert saved == pytest.approx(metrics, nan_ok=True)
     keys = ["test/acc", "test/file_acc", *[f"test/f1/{a}" for a in ACTIVITIES],
             *[f"baseline/{b}/test_acc" for b in ("hgb", "svm", "mlp", "cnn_bilstm")],
-            "ensemble/weight", "ensemble/val_acc", "ensemble/test_acc", "ensemble/test_file_acc"]
+            "validated/ensemble/weight", "validated/ensemble/val_acc",
+            "ensemble/weight", "ensemble/test_acc", "ensemble/test_file_acc"]
     for key in keys:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
+    assert metrics["ensemble/weight"] == metrics["validated/ensemble/weight"]  # chosen on validation, then applied
+    assert not any(k.startswith("validated/test/") for k in metrics)  # the test files are scored once per model
     assert (tmp_path / "run" / "confusion_test.png").is_file()
     assert (tmp_path / "run" / "config.yaml").is_file()
+
+
+def test_without_refit_the_validated_fit_is_the_one_tested(roots, tmp_path):
+    metrics = train(compose_train(roots, tmp_path / "run", "refit=false", "baselines=[]"))
+    for key in ("test/acc", "ensemble/weight", "ensemble/val_acc", "ensemble/test_acc"):
+        assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
+    assert not any(k.startswith("validated/") for k in metrics)
+
+
+def test_refit_trains_on_the_validation_files_too_without_callbacks_watching_validation(roots, tmp_path):
+    from radteach.tasks.train import refit_config
+
+    cfg = compose_train(roots, tmp_path)
+    validated, refit = instantiate(cfg.data), instantiate(refit_config(cfg).data)
+    validated.setup("fit")
+    refit.setup("fit")
+    names = lambda recs: sorted(str(r.path) for r in recs)  # noqa: E731
+    assert validated.val_recordings and not refit.val_recordings
+    assert names(refit.train_recordings) == names(validated.train_recordings + validated.val_recordings)
+    watching = [c for c in (refit_config(cfg).callbacks or {}).values() if "monitor" in c]
+    assert not watching and refit_config(cfg).trainer.max_epochs == cfg.trainer.max_epochs
 
 
 def _reads_points_only(path: Path) -> bool:
