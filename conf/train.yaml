@@ -27,8 +27,9 @@ system:
   label_smoothing: 0.05
   gce_q: 0.0                 # 0: cross-entropy; (0, 1]: generalised cross-entropy, robust to wrong labels
   frame_loss: 0.0            # > 0: also train per-frame logits on every row's label (needs student.frame_head=true)
-refit: false                 # true: after the validated fit, train the student again for the same epochs on the training and
-                             # validation files together and test that one (the validated fit's figures: validated/...)
+refit: 0                     # k > 0: after the validated fit, train k students (seeds seed, seed + 1, ...) again for the same
+                             # epochs on the training and validation files together and test the mean of their
+                             # probabilities (the validated fit gives the validation figures: validated/...)
 baselines: []                # radteach.eval.baselines to run beside the student: hgb, svm, mlp, cnn_bilstm
 baseline_options: {}         # keyword options per baseline, e.g. {cnn_bilstm: {epochs: 5}}
 

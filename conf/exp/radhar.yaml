@@ -7,9 +7,10 @@ defaults:
   - override /student: point_tcn
   - override /data: radhar
 baselines: [hgb, svm, mlp, cnn_bilstm]
-refit: true                  # the student tested is trained again on all training files (validation files too), same 12
-                             # epochs: held out 0.984 / 0.985 / 0.983 (seeds 0 / 1 / 2) vs 0.966 / 0.982 / 0.974 for the
-                             # validated fit's best epoch (experiments/radhar.md, session 13)
+refit: 2                     # test two students trained again on all training files (validation files too), same 12
+                             # epochs, their probabilities averaged. One such student, held out: 0.984 / 0.985 / 0.983 /
+                             # 0.986 / 0.978 (seeds 0-4) vs 0.966 / 0.982 / 0.974 for the validated fit's best epoch
+                             # (seeds 0-2); two: 0.985 on the mean of the ten pairs (experiments/radhar.md, session 13)
 ensemble: hgb                # also the student averaged with HGB (weight chosen on validation, by the validated fit):
                              # ensemble/test_acc
 optimizer:

@@ -19,6 +19,17 @@ from radteach.errors import DataFormatError
 WEIGHTS = tuple(np.round(np.linspace(0.0, 1.0, 11), 2))
 
 
+class MeanOfClassifiers(torch.nn.Module):
+    """Several trained classifiers as one: the log of their mean class probabilities (usable as logits)."""
+
+    def __init__(self, models: Sequence[torch.nn.Module]) -> None:
+        super().__init__()
+        self.models = torch.nn.ModuleList(models)
+
+    def forward(self, batch: dict) -> torch.Tensor:
+        return torch.stack([m(batch).float().softmax(-1) for m in self.models]).mean(0).log()
+
+
 @torch.no_grad()
 def window_probs(model: torch.nn.Module, loader: Sequence[dict]) -> tuple[np.ndarray, np.ndarray]:
     """(softmax probabilities float64 [W, C], labels int64 [W]) of ``model`` over ``loader`` in order."""

@@ -84,7 +84,6 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: b
     from hydra.utils import get_class
 
     from radteach.errors import ConfigError
-    from radteach.eval.figures import save_confusion
     from radteach.systems.classification import ClassificationSystem
 
     if getattr(get_class(str(cfg.student._target_)), "task", "classification") == "detection":
@@ -128,18 +127,24 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: b
     if checkpoint is not None and checkpoint.best_model_score is not None:
         metrics["val/best_acc"] = _scalar(checkpoint.best_model_score)
     if test and getattr(datamodule, "has_test", bool(getattr(datamodule, "test_root", None))):
-        datamodule.setup("test")
-        results = trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)[0]
-        metrics.update({k: _scalar(v) for k, v in results.items()})
-        confusion = getattr(system, "last_confusion", {}).get("test")
-        if confusion is not None:
-            save_confusion(
-                confusion,
-                datamodule.class_names,
-                out / f"confusion_{prefix.replace('/', '_')}test.png",
-                title=f"{type(model).__name__} on the test set",
-            )
+        metrics.update(evaluate_on_test(trainer, system, datamodule, out, prefix, ckpt))
     return {f"{prefix}{k}": v for k, v in metrics.items()}, system
+
+
+def evaluate_on_test(
+    trainer, system, datamodule, out: Path, prefix: str = "", ckpt: str | None = None
+) -> dict[str, float]:
+    """``system`` (or its checkpoint ``ckpt``) tested once on the datamodule's test set: the metrics (without
+    ``prefix``), and the confusion matrix in ``out/confusion_<prefix>test.png``."""
+    from radteach.eval.figures import save_confusion
+
+    datamodule.setup("test")
+    results = trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)[0]
+    confusion = getattr(system, "last_confusion", {}).get("test")
+    if confusion is not None:
+        save_confusion(confusion, datamodule.class_names, out / f"confusion_{prefix.replace('/', '_')}test.png",
+                       title=f"{type(system.model).__name__} on the test set")  # fmt: skip
+    return {k: _scalar(v) for k, v in results.items()}
 
 
 def _student_and_hgb(system, datamodule, hgb, split: str):
@@ -170,6 +175,18 @@ def ensemble_with_hgb(system, datamodule, hgb, weight: float | None = None) -> d
     return ensemble_metrics((val_student, test_student), (val_hgb, test_hgb), val_labels, test_labels, files)
 
 
+def refit_count(cfg: DictConfig) -> int:
+    """``cfg.refit``: how many students to train again on all training files (0: none)."""
+    from radteach.errors import ConfigError
+
+    value = cfg.get("refit") or 0
+    if isinstance(value, bool):
+        return int(value)
+    if not isinstance(value, int) or value < 0:
+        raise ConfigError(f"refit is {value!r}, expected an integer >= 0 (students trained again on all files)")
+    return value
+
+
 def refit_config(cfg: DictConfig) -> DictConfig:
     """``cfg`` for training again on all training files: no validation split, no callback watching it,
     the same epochs (the final averaged weights are tested)."""
@@ -178,7 +195,7 @@ def refit_config(cfg: DictConfig) -> DictConfig:
     from radteach.errors import ConfigError
 
     if "val_fraction" not in cfg.data:
-        raise ConfigError(f"refit is true but data ({cfg.data._target_}) has no val_fraction, expected a data "
+        raise ConfigError(f"refit is set but data ({cfg.data._target_}) has no val_fraction, expected a data "
                           "module that splits validation files off the training root")  # fmt: skip
     out = cfg.copy()
     with open_dict(out):
@@ -189,20 +206,45 @@ def refit_config(cfg: DictConfig) -> DictConfig:
     return out
 
 
+def refit_students(cfg: DictConfig, count: int, out: Path):
+    """``count`` students (seeds ``cfg.seed``, ``cfg.seed + 1``, ...) trained on all training files and
+    tested once as the mean of their probabilities: (metrics, the mean as a system, its datamodule)."""
+    from radteach.eval.ensemble import MeanOfClassifiers
+    from radteach.systems.classification import ClassificationSystem
+
+    refit_cfg = refit_config(cfg)
+    datamodule = instantiate(refit_cfg.data)
+    metrics: dict[str, float] = {}
+    students = []
+    for i in range(count):
+        seeded = refit_cfg.copy()
+        seeded.seed = int(cfg.seed) + i
+        fitted_metrics, fitted = fit_system(seeded, datamodule, out, prefix=f"refit/{i}/", test=False)
+        metrics.update(fitted_metrics)
+        students.append(fitted.eval_model())
+    metrics["train/seconds"] = sum(metrics[f"refit/{i}/train/seconds"] for i in range(count))
+    system = ClassificationSystem(MeanOfClassifiers(students), datamodule.class_names, optimizer=None, ema_decay=None)
+    trainer = instantiate(refit_cfg.trainer, logger=False, callbacks=[], enable_checkpointing=False,
+                          default_root_dir=str(out))  # fmt: skip
+    metrics.update(evaluate_on_test(trainer, system, datamodule, out))
+    return metrics, system, datamodule
+
+
 def train_student(cfg: DictConfig) -> dict[str, float]:
     """The default job: train one student on ``cfg.data``, test it, run the baselines beside it.
 
-    With ``refit`` the student (and the ensemble's HGB) is trained again, for the same epochs, on the training
-    and validation files together, and that one is tested; the validated fit's figures get ``validated/``.
-    The baselines stay on the validated fit's training files.
+    With ``refit`` = k > 0, k students (and the ensemble's HGB) are trained again, for the same epochs, on the
+    training and validation files together, and the mean of their probabilities is tested; the validated fit
+    gives only the validation figures (``validated/``). The baselines stay on the validated fit's files.
     """
     from radteach.eval import baselines
 
     out = run_folder(cfg)
-    refit = bool(cfg.get("refit"))
+    refit = refit_count(cfg)
+    if refit:
+        refit_config(cfg)  # a data module that cannot refit fails before any training
     datamodule = instantiate(cfg.data)
-    first = "validated/" if refit else ""
-    metrics, system = fit_system(cfg, datamodule, out, prefix=first, test=not refit)
+    metrics, system = fit_system(cfg, datamodule, out, prefix="validated/" if refit else "", test=not refit)
     if refit and getattr(datamodule, "test_root", None):
         datamodule.setup("test")  # the baselines are tested beside the validated fit
     baseline_metrics, models = run_baselines(cfg, datamodule)
@@ -222,9 +264,7 @@ def train_student(cfg: DictConfig) -> dict[str, float]:
         else:
             metrics.update(ensemble_with_hgb(system, datamodule, hgb))
     if refit:
-        refit_cfg = refit_config(cfg)
-        datamodule = instantiate(refit_cfg.data)
-        refit_metrics, system = fit_system(refit_cfg, datamodule, out)
+        refit_metrics, system, datamodule = refit_students(cfg, refit, out)
         metrics.update(refit_metrics)
         if ensemble:
             hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+import torch
 
 from radteach.errors import DataFormatError
-from radteach.eval.ensemble import choose_weight, ensemble_metrics, file_accuracy
+from radteach.eval.ensemble import MeanOfClassifiers, choose_weight, ensemble_metrics, file_accuracy
 
 # Three windows of classes 0, 1, 2. The student is sure and wrong on the last; the baseline is unsure
 # and wrong on the first: only a mix is right on all three.
@@ -38,3 +39,18 @@ def test_a_weight_chosen_before_is_applied_without_validation_windows():
     metrics = ensemble_metrics((None, STUDENT), (None, BASELINE), None, LABELS, ["a", "b", "c"], weight=0.8)
     assert metrics == {"ensemble/weight": 0.8, "ensemble/test_acc": pytest.approx(2 / 3),
                        "ensemble/test_file_acc": pytest.approx(2 / 3)}  # fmt: skip
+
+
+def test_the_mean_of_classifiers_averages_their_probabilities():
+    class Fixed(torch.nn.Module):
+        def __init__(self, logits):
+            super().__init__()
+            self.logits = torch.tensor(logits)
+
+        def forward(self, batch):
+            return self.logits.expand(len(batch["x"]), -1)
+
+    a, b = [2.0, 0.0, -1.0], [0.0, 3.0, 0.0]
+    out = MeanOfClassifiers([Fixed(a), Fixed(b)])({"x": torch.zeros(4)})
+    expected = (np.exp(a) / np.exp(a).sum() + np.exp(b) / np.exp(b).sum()) / 2
+    np.testing.assert_allclose(out.softmax(-1).numpy(), np.tile(expected, (4, 1)), rtol=1e-6)

@@ -46,13 +46,14 @@ def test_radhar_experiment_smoke(roots, tmp_path):
     for key in keys:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert metrics["ensemble/weight"] == metrics["validated/ensemble/weight"]  # chosen on validation, then applied
-    assert not any(k.startswith("validated/test/") for k in metrics)  # the test files are scored once per model
+    assert not any(k.startswith(("validated/test/", "refit/0/test/")) for k in metrics)  # tested once, as the mean
+    assert metrics["train/seconds"] == metrics["refit/0/train/seconds"] + metrics["refit/1/train/seconds"]
     assert (tmp_path / "run" / "confusion_test.png").is_file()
     assert (tmp_path / "run" / "config.yaml").is_file()
 
 
 def test_without_refit_the_validated_fit_is_the_one_tested(roots, tmp_path):
-    metrics = train(compose_train(roots, tmp_path / "run", "refit=false", "baselines=[]"))
+    metrics = train(compose_train(roots, tmp_path / "run", "refit=0", "baselines=[]"))
     for key in ("test/acc", "ensemble/weight", "ensemble/val_acc", "ensemble/test_acc"):
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert not any(k.startswith("validated/") for k in metrics)
@@ -143,3 +144,14 @@ def test_cli_errors_are_one_line(tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert lines[-1].startswith("radteach: error: ") and "missing" in lines[-1]
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, "two"])
+def test_a_bad_refit_count_is_a_config_error(roots, tmp_path, value):
+    from radteach.errors import ConfigError
+    from radteach.tasks.train import refit_count
+
+    cfg = compose_train(roots, tmp_path)
+    cfg.refit = value
+    with pytest.raises(ConfigError, match="refit is"):
+        refit_count(cfg)
