@@ -83,7 +83,7 @@ def _reads_points_only(path: Path) -> bool:
 # RadHAR has point clouds only; the range-Doppler / micro-Doppler students train in the labeled-radar experiments.
 @pytest.mark.parametrize("student", sorted(p.stem for p in classifier_configs() if _reads_points_only(p)))
 def test_every_student_trains_in_smoke_mode(roots, tmp_path, student):
-    metrics = train(compose_train(roots, tmp_path / student, f"student={student}", "baselines=[]"))
+    metrics = train(compose_train(roots, tmp_path / student, f"student={student}", "baselines=[]", "refit=0"))
     assert 0.0 <= metrics["test/acc"] <= 1.0
 
 
@@ -109,7 +109,7 @@ def test_overfitting_two_batches(roots, tmp_path):
     train_root, test_root, cache = roots
     cfg = compose("train", ["+exp=radhar", "+debug=overfit", f"data.train_root={train_root}",
                             f"data.test_root={test_root}", f"data.cache_dir={cache}", f"out={tmp_path}",
-                            "logger=csv", "baselines=[]", "data.batch_size=8", "trainer.max_epochs=25",
+                            "logger=csv", "baselines=[]", "refit=0", "data.batch_size=8", "trainer.max_epochs=25",
                             "optimizer.lr=0.005", "trainer.limit_val_batches=1", "trainer.limit_test_batches=1",
                             "student=point_cnn"])
     metrics = train(cfg)
