@@ -11,34 +11,28 @@ session that a later run would trust.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import os
 import shutil
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from radteach.cache_key import settings_key
 from radteach.sim.settings import EnvSettings, SimSettings
 
 # Bump when the simulator's output changes for the same settings, so that old caches are not reused.
 SIMULATOR_VERSION = 2  # 2: automatic exposure (daylight no longer saturates)
 
 
-def session_key(sim: SimSettings, env: EnvSettings) -> str:
-    """12 hex digits of the SHA-256 of the settings (seed included) and `SIMULATOR_VERSION`.
+# sim.radar.capture enters the key only when false (a camera-only session): the sessions with a capture keep
+# the names they had before the option existed.
+_NEUTRAL_LATER_OPTIONS = {"sim": {"radar": {"capture": True}}}
 
-    ``sim.radar.capture`` enters the key only when false (a camera-only session), so the sessions with a
-    capture keep the names they had before the option existed."""
-    settings = dataclasses.asdict(sim)
-    if settings["radar"]["capture"]:
-        del settings["radar"]["capture"]
-    blob = json.dumps(
-        {"sim": settings, "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
-        sort_keys=True,
-        default=str,
-    )
-    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+def session_key(sim: SimSettings, env: EnvSettings) -> str:
+    """12 hex digits of the SHA-256 of the settings (seed included) and `SIMULATOR_VERSION`."""
+    settings = {"sim": dataclasses.asdict(sim), "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION}
+    return settings_key(settings, _NEUTRAL_LATER_OPTIONS)
 
 
 def session_path(cache_dir: Path, sim: SimSettings, env: EnvSettings) -> Path:

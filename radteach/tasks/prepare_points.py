@@ -8,11 +8,10 @@ Written into a private folder and renamed when complete, like `prepare_sessions`
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from radteach.cache_key import settings_key
 from radteach.tasks.session_cache import compute_missing, new_partial, publish
 
 VERSION = 1
@@ -20,11 +19,8 @@ VERSION = 1
 
 def points_key(session: Path, radar_cfg: dict, keep_rd: bool = False) -> str:
     """12 hex digits of the SHA-256 of the session folder's name, the radar config, `VERSION` and ``keep_rd``."""
-    key = {"session": Path(session).name, "radar": radar_cfg, "version": VERSION}
-    if keep_rd:
-        key["rd"] = True
-    blob = json.dumps(key, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+    key = {"session": Path(session).name, "radar": radar_cfg, "version": VERSION, "rd": keep_rd}
+    return settings_key(key, {"rd": False})  # without the range-Doppler maps: the key from before the option
 
 
 def prepare_points_one(session_path: str, job: dict, out_path: str) -> str:

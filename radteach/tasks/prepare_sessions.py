@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from radteach.cache_key import settings_key
 from radteach.tasks.session_cache import compute_missing, new_partial, publish
 
 _TEACHERS: dict[str, Any] = {}  # per worker process: the teacher built once per config
@@ -43,31 +44,22 @@ def _weights_digest(teacher_cfg: dict) -> str:
     return h.hexdigest()
 
 
-# Options added after prepared folders existed, with the value that leaves the output as it was: at that
-# value they stay out of the key, so the folders prepared before them keep their names.
+# An option added after prepared folders existed stays out of the key at the value that leaves the output as
+# it was, so the folders prepared before it keep their names (`radteach.cache_key`).
 _NEUTRAL_LATER_OPTIONS = {"label": {"extend_s": 0.0}}
-
-
-def _without_neutral(group: str, settings: dict) -> dict:
-    neutral = _NEUTRAL_LATER_OPTIONS.get(group, {})
-    return {k: v for k, v in settings.items() if not (k in neutral and v == neutral[k])}
 
 
 def prepare_key(session: Path, cfg: dict) -> str:
     """12 hex digits of the SHA-256 of the session's name, the stage settings and the teacher's weights."""
-    blob = json.dumps(
-        {
-            "session": session.name,
-            "radar": cfg["radar"],
-            "teacher": cfg["teacher"],
-            "label": _without_neutral("label", cfg["label"]),
-            "weights": _weights_digest(cfg["teacher"]),
-            "version": 1,
-        },
-        sort_keys=True,
-        default=str,
-    )
-    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+    settings = {
+        "session": session.name,
+        "radar": cfg["radar"],
+        "teacher": cfg["teacher"],
+        "label": cfg["label"],
+        "weights": _weights_digest(cfg["teacher"]),
+        "version": 1,
+    }
+    return settings_key(settings, _NEUTRAL_LATER_OPTIONS)
 
 
 def _empty_rows(n: int, c: int) -> dict[str, np.ndarray]:

@@ -206,19 +206,19 @@ def refit_config(cfg: DictConfig) -> DictConfig:
     return out
 
 
-def refit_students(cfg: DictConfig, count: int, out: Path):
-    """``count`` students (seeds ``cfg.seed``, ``cfg.seed + 1``, ...) trained on all training files and
-    tested once as the mean of their probabilities: (metrics, the mean as a system, its datamodule)."""
+def refit_students(refit_cfg: DictConfig, count: int, out: Path):
+    """``count`` students (seeds ``refit_cfg.seed``, ``+ 1``, ...) trained with `refit_config`'s ``refit_cfg`` on
+    all training files and tested once as the mean of their probabilities: (metrics, the mean as a system, its
+    datamodule)."""
     from radteach.eval.ensemble import MeanOfClassifiers
     from radteach.systems.classification import ClassificationSystem
 
-    refit_cfg = refit_config(cfg)
     datamodule = instantiate(refit_cfg.data)
     metrics: dict[str, float] = {}
     students = []
     for i in range(count):
         seeded = refit_cfg.copy()
-        seeded.seed = int(cfg.seed) + i
+        seeded.seed = int(refit_cfg.seed) + i
         fitted_metrics, fitted = fit_system(seeded, datamodule, out, prefix=f"refit/{i}/", test=False)
         metrics.update(fitted_metrics)
         students.append(fitted.eval_model())
@@ -241,8 +241,7 @@ def train_student(cfg: DictConfig) -> dict[str, float]:
 
     out = run_folder(cfg)
     refit = refit_count(cfg)
-    if refit:
-        refit_config(cfg)  # a data module that cannot refit fails before any training
+    refit_cfg = refit_config(cfg) if refit else None  # a data module that cannot refit fails before any training
     datamodule = instantiate(cfg.data)
     metrics, system = fit_system(cfg, datamodule, out, prefix="validated/" if refit else "", test=not refit)
     if refit and getattr(datamodule, "test_root", None):
@@ -255,20 +254,21 @@ def train_student(cfg: DictConfig) -> dict[str, float]:
         hgb = models.get("hgb")
         if hgb is None:  # not among the baselines: fitted for the ensemble alone
             hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]
-        if refit:
-            from radteach.eval.ensemble import choose_weight
-
-            val_student, val_hgb, val_labels, _ = _student_and_hgb(system, datamodule, hgb, "val")
-            weight, val_acc = choose_weight(val_student, val_hgb, val_labels)
-            metrics.update({"validated/ensemble/weight": weight, "validated/ensemble/val_acc": val_acc})
-        else:
-            metrics.update(ensemble_with_hgb(system, datamodule, hgb))
-    if refit:
-        refit_metrics, system, datamodule = refit_students(cfg, refit, out)
-        metrics.update(refit_metrics)
+    if not refit:
         if ensemble:
-            hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]
-            metrics.update(ensemble_with_hgb(system, datamodule, hgb, weight=metrics["validated/ensemble/weight"]))
+            metrics.update(ensemble_with_hgb(system, datamodule, hgb))
+        return metrics
+    if ensemble:  # the weight from the validated fit, applied to the refit students and an HGB refit
+        from radteach.eval.ensemble import choose_weight
+
+        val_student, val_hgb, val_labels, _ = _student_and_hgb(system, datamodule, hgb, "val")
+        weight, val_acc = choose_weight(val_student, val_hgb, val_labels)
+        metrics.update({"validated/ensemble/weight": weight, "validated/ensemble/val_acc": val_acc})
+    refit_metrics, system, datamodule = refit_students(refit_cfg, refit, out)
+    metrics.update(refit_metrics)
+    if ensemble:
+        hgb = baselines.run("hgb", datamodule, seed=int(cfg.seed), **hgb_options)["model"]
+        metrics.update(ensemble_with_hgb(system, datamodule, hgb, weight=weight))
     return metrics
 
 

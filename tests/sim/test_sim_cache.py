@@ -51,3 +51,15 @@ def test_a_camera_only_session_has_its_own_key_and_full_sessions_keep_theirs():
     blob = json.dumps({"sim": before, "env": dataclasses.asdict(env), "version": SIMULATOR_VERSION},
                       sort_keys=True, default=str)
     assert session_key(sim, env) == hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def test_cache_keys_leave_out_only_the_entries_at_their_neutral_value():
+    from radteach.cache_key import settings_key, without_neutral
+
+    neutral = {"sim": {"radar": {"capture": True}}, "rd": False}
+    settings = {"sim": {"radar": {"capture": True, "fps": 20}, "seed": 1}, "rd": False, "version": 3}
+    assert without_neutral(settings, neutral) == {"sim": {"radar": {"fps": 20}, "seed": 1}, "version": 3}
+    changed = {**settings, "sim": {"radar": {"capture": False, "fps": 20}, "seed": 1}}
+    assert without_neutral(changed, neutral)["sim"]["radar"] == {"capture": False, "fps": 20}
+    assert settings_key(settings, neutral) == settings_key(without_neutral(settings, neutral))
+    assert settings_key(changed, neutral) != settings_key(settings, neutral)
