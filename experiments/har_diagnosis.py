@@ -117,7 +117,8 @@ def causes(pairs: list[tuple[Path, Path]]) -> None:
     for session_dir, prepared in pairs:
         session, gt = load_session(session_dir), load_ground_truth(session_dir)
         tracks = CameraTracks.load(prepared / "camera_tracks.npz")
-        cam_person = camera_rows_person(tracks, camera_truth(session, gt))
+        truth_cam = camera_truth(session, gt)
+        cam_person = camera_rows_person(tracks, truth_cam)
         tf = TrackFrames.load(prepared / "track_frames.npz")
         lab, tr = np.load(prepared / "labels.npz"), np.load(prepared / "truth.npz")
         classes = tracks.classes
@@ -138,6 +139,11 @@ def causes(pairs: list[tuple[Path, Path]]) -> None:
                     c["unlabeled, true person: " + ("no camera track of them" if not ids else
                       "their camera track is paired with this radar track elsewhere" if paired.any() else
                       "their camera track is never paired with it")] += 1  # fmt: skip
+                    if not ids:  # why the camera has no track of them: out of view, hidden, or missed
+                        seen = (truth_cam.person_id == person) & (np.abs(truth_cam.t - tf.t[i]) <= dt)
+                        c["  no camera track: outside the camera's view" if not seen.any() else
+                          "  no camera track: hidden, or cut by the image edge" if truth_cam.ignore[seen].all() else
+                          "  no camera track: in view, not tracked by the camera"] += 1  # fmt: skip
                 continue
             c["labeled"] += 1
             if act >= 0:

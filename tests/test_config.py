@@ -79,7 +79,7 @@ def test_sim_yaml_equals_the_dataclass_defaults():
     to_settings(EnvSettings, cfg.env, "env")  # the default environment is a complete, valid EnvSettings
 
 
-@pytest.mark.parametrize("env", ["indoor_normal", "indoor_lowlight", "outdoor_near", "outdoor_far"])
+@pytest.mark.parametrize("env", ["indoor_normal", "indoor_lowlight", "indoor_dark", "outdoor_near", "outdoor_far"])
 def test_every_environment_composes(env):
     from radteach.sim.scene import plan_people, static_scene
     from radteach.sim.settings import EnvSettings, SimSettings

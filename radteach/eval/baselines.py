@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -32,8 +33,14 @@ from radteach.models.radhar_baselines import TdCnnBiLstm, VoxelMlp
 
 
 def _result(name: str, started: float, model, inputs: str, train: RadharWindows, val: RadharWindows,
-            test: RadharWindows | None, val_acc: float, test_acc: float | None) -> dict:
-    return {"name": name, "val_acc": float(val_acc), "test_acc": None if test_acc is None else float(test_acc),
+            test: RadharWindows | None, acc: Callable[[RadharWindows], float]) -> dict:
+    """The baseline's result dict, ``acc`` scored on ``val`` and ``test``: NaN for an empty set (no
+    validation files in a refit on all of them), None for no test set."""
+
+    def score(ds: RadharWindows | None) -> float | None:
+        return None if ds is None else float(acc(ds)) if len(ds) else float("nan")
+
+    return {"name": name, "val_acc": score(val), "test_acc": score(test),
             "seconds": time.perf_counter() - started, "n_train": len(train), "n_val": len(val),
             "n_test": None if test is None else len(test), "model": model, "inputs": inputs}
 
@@ -68,13 +75,10 @@ def hgb_baseline(train: RadharWindows, val: RadharWindows, test: RadharWindows |
 
     def acc(ds: RadharWindows) -> float:
         x, y = window_feature_matrix(ds)
-        if not len(y):  # no validation files (a refit on all of them)
-            return float("nan")
         with threadpool_limits(limits=threads, user_api="openmp"):
             return float((model.predict(x) == y).mean())
 
-    return _result("hgb", started, model, "window_features", train, val, test, acc(val),
-                   None if test is None else acc(test))
+    return _result("hgb", started, model, "window_features", train, val, test, acc)
 
 
 # ------------------------------------------------------------------------------------ voxel sums
@@ -119,7 +123,7 @@ def svm_baseline(train: RadharWindows, val: RadharWindows, test: RadharWindows |
         return float((model.predict(x) == y).mean())
 
     inputs = f"voxel sums over time (10240) -> PCA {n_comp} whitened; {len(y_train)} training windows"
-    return _result("svm", started, model, inputs, train, val, test, acc(val), None if test is None else acc(test))
+    return _result("svm", started, model, inputs, train, val, test, acc)
 
 
 # ------------------------------------------------------------------------------------------ torch
@@ -177,8 +181,7 @@ def mlp_baseline(train: RadharWindows, val: RadharWindows, test: RadharWindows |
         x, y = voxel_window_sums(ds)
         return _torch_accuracy(model, _feature_loader(scaled(x), y, 256, False, seed))
 
-    return _result("mlp", started, model, "voxel sums over time (10240), standardised", train, val, test,
-                   acc(val), None if test is None else acc(test))
+    return _result("mlp", started, model, "voxel sums over time (10240), standardised", train, val, test, acc)
 
 
 def cnn_bilstm_baseline(train: RadharWindows, val: RadharWindows, test: RadharWindows | None = None, *,
@@ -207,8 +210,7 @@ def cnn_bilstm_baseline(train: RadharWindows, val: RadharWindows, test: RadharWi
         return _torch_accuracy(model, DataLoader(voxels(ds), batch_size=64, collate_fn=collate_windows))
 
     inputs = f"voxels [60, 10, 32, 32]; {len(keep)} training windows x {epochs} epochs; size={size}"
-    return _result("cnn_bilstm", started, model, inputs, train, val, test, acc(val),
-                   None if test is None else acc(test))
+    return _result("cnn_bilstm", started, model, inputs, train, val, test, acc)
 
 
 BASELINES = {"hgb": hgb_baseline, "svm": svm_baseline, "mlp": mlp_baseline, "cnn_bilstm": cnn_bilstm_baseline}

@@ -38,7 +38,7 @@ def simulate(cfg: DictConfig, progress: bool = True) -> Path:
 def main(argv: list[str]) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__.strip())
-        print("\nenvironments: indoor_normal, indoor_lowlight, outdoor_near, outdoor_far")
+        print("\nenvironments: indoor_normal, indoor_lowlight, indoor_dark, outdoor_near, outdoor_far")
         return 0
     cfg = compose("simulate", argv)
     if cfg.get("out") is None:

@@ -121,3 +121,19 @@ def test_run_by_name_on_a_data_module(real_subset):
     assert result["n_train"] == len(RadharWindows(train.recordings, stride=30)) and result["test_acc"] is None
     with pytest.raises(ConfigError, match="baselines: found 'knn', expected some of hgb, svm, mlp, cnn_bilstm"):
         baselines.run("knn", module)
+
+
+@pytest.mark.parametrize("name, options", [
+    ("hgb", {"max_iter": 5}),
+    ("svm", {"n_components": 8, "max_train_windows": 100}),
+    ("mlp", {"epochs": 1}),
+    ("cnn_bilstm", {"epochs": 1, "max_train_windows": 8}),
+])
+def test_every_baseline_scores_an_empty_validation_set_as_nan(real_subset, name, options):
+    """A refit on every file has no validation windows: each baseline still fits and tests, val_acc is NaN."""
+    _, train, val = real_subset
+    empty = RadharWindows([])
+    small_test = RadharWindows(val.recordings, stride=120)
+    result = baselines.BASELINES[name](train, empty, small_test, **options)
+    assert np.isnan(result["val_acc"]) and result["n_val"] == 0
+    assert 0.0 <= result["test_acc"] <= 1.0 and result["n_test"] == len(small_test)
