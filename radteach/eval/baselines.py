@@ -3,8 +3,9 @@ SVM, MLP and time-distributed CNN + BiLSTM on voxels.
 
 Each function takes window sets (:class:`radteach.data.radhar.RadharWindows`: train, val and an
 optional test set; their ``mode`` does not matter, each baseline builds the inputs it needs) and
-returns ``{"name", "val_acc", "test_acc" (None without a test set), "seconds", "n_train", "n_val",
-"n_test", "model", "inputs"}``; ``seconds`` covers building the inputs, fitting and evaluating.
+returns ``{"name", "val_acc" (NaN without validation windows), "test_acc" (None without a test set),
+"seconds", "n_train", "n_val", "n_test", "model", "inputs"}``; ``seconds`` covers building the inputs, fitting
+and evaluating.
 
 Input reductions (the authors flatten a window's 60 × 10 × 32 × 32 = 614,400 voxel counts):
 
