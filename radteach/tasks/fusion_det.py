@@ -382,5 +382,12 @@ def print_table(metrics: dict[str, float], students: list[str], envs: list[str])
 if __name__ == "__main__":
     import sys
 
-    pairs = [a.split("=", 1) for a in sys.argv[2:]]
-    figure_from_run(Path(sys.argv[1]), [(k, Path(v.rsplit(":", 1)[0]), v.rsplit(":", 1)[1]) for k, v in pairs])
+    extra = []
+    for arg in sys.argv[2:]:
+        label, _, where = arg.partition("=")
+        run_dir, _, student = where.rpartition(":")
+        if not (label and run_dir and student):
+            print(f"radteach: error: argument {arg!r}: expected LABEL=OTHER_RUN_DIR:STUDENT", file=sys.stderr)
+            sys.exit(2)
+        extra.append((label, Path(run_dir), student))
+    figure_from_run(Path(sys.argv[1]), extra)

@@ -122,3 +122,14 @@ def test_fusion_det_writes_the_figure_and_redraws_it_from_the_checkpoints(tmp_pa
     figure_from_run(run)
     again = cv2.imread(str(run / "detections.png"))
     assert np.array_equal(first, again)  # the best checkpoints are the weights the run tested
+
+
+def test_redraw_command_rejects_an_extra_student_without_its_run_and_name(tmp_path):
+    """`python -m radteach.tasks.fusion_det RUN LABEL=DIR:STUDENT`: a malformed extra is a one-line error, exit 2."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "radteach.tasks.fusion_det", str(tmp_path), "threads=1"],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "argument 'threads=1': expected LABEL=OTHER_RUN_DIR:STUDENT" in done.stderr
