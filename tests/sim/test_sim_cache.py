@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 
 from radteach.config import compose, to_settings
 from radteach.sim.cache import cached_sessions, session_key
@@ -37,8 +39,6 @@ def test_key_depends_on_seed_and_environment():
 
 
 def test_a_camera_only_session_has_its_own_key_and_full_sessions_keep_theirs():
-    import hashlib
-    import json
 
     from radteach.sim.cache import SIMULATOR_VERSION
 
@@ -61,5 +61,6 @@ def test_cache_keys_leave_out_only_the_entries_at_their_neutral_value():
     assert without_neutral(settings, neutral) == {"sim": {"radar": {"fps": 20}, "seed": 1}, "version": 3}
     changed = {**settings, "sim": {"radar": {"capture": False, "fps": 20}, "seed": 1}}
     assert without_neutral(changed, neutral)["sim"]["radar"] == {"capture": False, "fps": 20}
-    assert settings_key(settings, neutral) == settings_key(without_neutral(settings, neutral))
+    kept = {"sim": {"radar": {"fps": 20}, "seed": 1}, "version": 3}  # the hash of what is kept, computed here
+    assert settings_key(settings, neutral) == hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()[:12]
     assert settings_key(changed, neutral) != settings_key(settings, neutral)
