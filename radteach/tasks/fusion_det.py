@@ -43,7 +43,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import config_dir, to_settings
 from radteach.tasks.common import simulated_sessions
-from radteach.tasks.train import run_folder, scheduler_from_config, seed_run
+from radteach.tasks.train import best_checkpoint_metrics, run_folder, scheduler_from_config, seed_run
 
 if TYPE_CHECKING:
     from radteach.data.radar_proposals import RadarProposalSettings
@@ -260,8 +260,7 @@ def fit_and_test_detector(
     metrics["train/steps"] = float(trainer.global_step)
     metrics["train/seconds_per_step"] = seconds / max(trainer.global_step, 1)
     metrics["params"] = float(sum(p.numel() for p in model.parameters()))
-    if checkpoint is not None and checkpoint.best_model_score is not None:
-        metrics["val/best_AP50"] = float(checkpoint.best_model_score)
+    metrics.update(best_checkpoint_metrics(checkpoint))
     return {f"{name}/{k}": float(v) for k, v in metrics.items()}, system
 
 

@@ -32,6 +32,16 @@ def _scalar(value: Any) -> float:
     return float(value.item() if hasattr(value, "item") else value)
 
 
+def best_checkpoint_metrics(checkpoint) -> dict[str, float]:
+    """The tested checkpoint's validation score, named after the monitored metric (``val/AP`` gives
+    ``val/best_AP``), and its epoch (0-based); empty without a checkpoint callback or a saved checkpoint."""
+    if checkpoint is None or checkpoint.best_model_score is None:
+        return {}
+    name = "val/best_" + str(checkpoint.monitor).removeprefix("val/")
+    epoch = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=False)["epoch"]
+    return {name: _scalar(checkpoint.best_model_score), "val/best_epoch": float(epoch)}
+
+
 def _baseline_options(cfg: DictConfig, name: str) -> dict:
     node = cfg.get("baseline_options")
     return (OmegaConf.to_container(node, resolve=True) if node is not None else {}).get(name, {})
@@ -124,8 +134,7 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: b
     ckpt = checkpoint.best_model_path if checkpoint is not None and checkpoint.best_model_path else None
     metrics: dict[str, float] = {"train/seconds": train_seconds}
     metrics.update({k: _scalar(v) for k, v in trainer.callback_metrics.items() if k.startswith("train/")})
-    if checkpoint is not None and checkpoint.best_model_score is not None:
-        metrics["val/best_acc"] = _scalar(checkpoint.best_model_score)
+    metrics.update(best_checkpoint_metrics(checkpoint))
     if test and getattr(datamodule, "has_test", bool(getattr(datamodule, "test_root", None))):
         metrics.update(evaluate_on_test(trainer, system, datamodule, out, prefix, ckpt))
     return {f"{prefix}{k}": v for k, v in metrics.items()}, system
