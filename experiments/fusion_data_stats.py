@@ -87,6 +87,8 @@ def main(config: Path, split: str = "test") -> dict:
         row: dict = {}
         for removal in (bool(cfg.radar.clutter_removal), not bool(cfg.radar.clutter_removal)):
             radar_cfg = OmegaConf.to_container(cfg.radar, resolve=True) | {"clutter_removal": removal}
+            if removal:
+                radar_cfg["clutter_map_s"] = None  # the mean over loops replaces the running static map
             points = prepare_points(paths, radar_cfg, Path(str(cfg.cache_dir)) / "frame_points", workers=1)
             for path, pts in zip(paths, points, strict=True):
                 session = load_session(path)

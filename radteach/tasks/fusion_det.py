@@ -54,9 +54,10 @@ COUNTS = ("teacher_boxes", "true_boxes", "teacher_matched")  # teacher_box_count
 
 
 def session_seeds(first_seed: int, counts: dict[str, int]) -> dict[str, list[int]]:
-    """The seeds of each split: consecutive from ``first_seed``, train then val then test (disjoint)."""
+    """The seeds of each split: consecutive from ``first_seed``, train then val then test (disjoint), then
+    ``empty``: those of the extra training scenes with nobody in them (``counts["empty"]``, default 0)."""
     out, seed = {}, int(first_seed)
-    for split in SPLITS:
+    for split in (*SPLITS, "empty"):
         n = int(counts.get(split, 0))
         out[split] = list(range(seed, seed + n))
         seed += n
@@ -153,38 +154,32 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
     for env_name in dict.fromkeys([*fit_envs, *test_envs]):
         env = OmegaConf.load(config_dir() / "env" / f"{env_name}.yaml")
         env_splits = [s for s in splits if env_name in (test_envs if s == "test" else fit_envs)]
-        all_seeds = [s for split in env_splits for s in seeds[split]]
-        paths = dict(zip(all_seeds, simulated_sessions(cfg, all_seeds, env=env), strict=True))
-        points = dict(
-            zip(
-                all_seeds,
-                prepare_points(
-                    list(paths.values()), radar_cfg, cache / "frame_points", workers=int(cfg.workers), keep_rd=keep_rd
-                ),
-                strict=True,
-            )
-        )
-        for split in env_splits:
-            for seed in seeds[split]:
-                session = load_session(paths[seed])
-                truth = camera_truth(session, load_ground_truth(session))
-                targets = DetectionTargets.from_truth(truth)
-                if teacher is not None and split != "test":  # the test boxes are always the truth
-                    tracks = teacher.run(session)
-                    targets = DetectionTargets.from_camera_tracks(tracks)
-                    for k, v in teacher_box_counts(tracks, truth).items():
-                        label_counts[f"labels/{split}/{k}"] = label_counts.get(f"labels/{split}/{k}", 0.0) + v
-                out[split].append(
-                    load_fusion_session(
-                        session,
-                        FramePoints.load(points[seed]),
-                        targets,
-                        settings,
-                        frame_stride=int(fd.frame_stride),
-                        group=str(env.name),
-                        proposals=proposals,
-                    )
+        scenes = [split for split in env_splits for _ in seeds[split]]
+        paths = simulated_sessions(cfg, [s for split in env_splits for s in seeds[split]], env=env)
+        if "train" in env_splits and seeds["empty"]:  # rooms with nobody in them: "no person" is learnt too
+            scenes += ["train"] * len(seeds["empty"])
+            paths += simulated_sessions(OmegaConf.merge(cfg, {"sim": {"num_people": 0}}), seeds["empty"], env=env)
+        points = prepare_points(paths, radar_cfg, cache / "frame_points", workers=int(cfg.workers), keep_rd=keep_rd)
+        for split, path, frame_points in zip(scenes, paths, points, strict=True):
+            session = load_session(path)
+            truth = camera_truth(session, load_ground_truth(session))
+            targets = DetectionTargets.from_truth(truth)
+            if teacher is not None and split != "test":  # the test boxes are always the truth
+                tracks = teacher.run(session)
+                targets = DetectionTargets.from_camera_tracks(tracks)
+                for k, v in teacher_box_counts(tracks, truth).items():
+                    label_counts[f"labels/{split}/{k}"] = label_counts.get(f"labels/{split}/{k}", 0.0) + v
+            out[split].append(
+                load_fusion_session(
+                    session,
+                    FramePoints.load(frame_points),
+                    targets,
+                    settings,
+                    frame_stride=int(fd.frame_stride),
+                    group=str(env.name),
+                    proposals=proposals,
                 )
+            )
     for split in ("train", "val"):
         n = {k: label_counts.get(f"labels/{split}/{k}", 0.0) for k in COUNTS}
         if n["teacher_boxes"] or n["true_boxes"]:

@@ -9,7 +9,7 @@ import torch
 
 from radteach.config import compose
 from radteach.errors import ConfigError
-from radteach.tasks.fusion_det import session_seeds
+from radteach.tasks.fusion_det import _load_sessions, session_seeds
 from radteach.tasks.train import train
 
 NAMES = ("AP", "AP50", "AP75", "APs", "APm", "APl", "AR1", "AR10", "AR100")
@@ -25,7 +25,8 @@ def restore_threads():
 
 def test_split_seeds_are_disjoint_sessions():
     seeds = session_seeds(5, {"train": 3, "val": 1, "test": 2})
-    assert seeds == {"train": [5, 6, 7], "val": [8], "test": [9, 10]}
+    assert seeds == {"train": [5, 6, 7], "val": [8], "test": [9, 10], "empty": []}
+    assert session_seeds(5, {"train": 1, "test": 1, "empty": 2})["empty"] == [7, 8]
 
 
 def smoke(tmp_path, *overrides: str):
@@ -69,6 +70,15 @@ def test_fusion_det_runs_end_to_end_in_smoke_mode(tmp_path):
         assert metrics["delta/test/AP50"] == pytest.approx(metrics["rv_yolox/test/AP50"] - metrics["yolox/test/AP50"])
     saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert saved == pytest.approx(metrics)
+
+
+def test_empty_scenes_join_the_training_split_without_boxes(tmp_path):
+    cfg = smoke(tmp_path, "fusion_det.sessions.empty=1", "fusion_det.envs=[indoor_normal]")
+    sessions, _ = _load_sessions(cfg)
+    boxes = {s.name: sum(len(b) for b in s.boxes) for s in sessions["train"]}
+    assert len(boxes) == 2 and len(sessions["test"]) == 1
+    assert boxes.pop(next(n for n in boxes if "seed9802_" in n)) == 0  # seed after the test's 9801: nobody there
+    assert list(boxes.values())[0] > 0  # the drawn scene of one person
 
 
 def test_fusion_det_needs_train_and_test_sessions(tmp_path):
