@@ -78,7 +78,8 @@ optimizer:
   weight_decay: 0.0005
 callbacks:
   checkpoint:
-    monitor: val/AP50
+    monitor: val/AP          # the epoch of best validation AP (0.5:0.95): AP50 picked epochs of loose boxes
+                             # (experiments/fusion_tables.md, sessions 15-16)
     mode: max
   early_stopping: null
 trainer:
