@@ -81,6 +81,20 @@ def test_empty_scenes_join_the_training_split_without_boxes(tmp_path):
     assert list(boxes.values())[0] > 0  # the drawn scene of one person
 
 
+def test_the_checkpoint_tested_is_chosen_by_validation_ap(tmp_path):
+    cfg = smoke(
+        tmp_path,
+        "fusion_det.sessions.val=1",
+        "fusion_det.students=[yolox]",
+        "fusion_det.envs=[indoor_normal]",
+        "callbacks=default",  # +debug=fast turns the callbacks off
+        "callbacks.progress=null",
+    )
+    metrics = train(cfg)
+    assert cfg.callbacks.checkpoint.monitor == "val/AP"
+    assert -1.0 <= metrics["yolox/val/best_AP"] <= 1.0 and metrics["yolox/val/best_epoch"] == 0.0
+
+
 def test_fusion_det_needs_train_and_test_sessions(tmp_path):
     with pytest.raises(ConfigError, match="fusion_det.sessions"):
         train(smoke(tmp_path, "fusion_det.sessions.test=0"))
