@@ -33,7 +33,8 @@ fusion_det:
     val: 2
     test: 4
     empty: 0                 # extra training scenes per environment with nobody in them (sim.num_people 0; seeds
-                             # after the test ones): without, a dark training frame nearly always holds a person
+                             # after the test ones): without, a dark training frame nearly always holds a person and
+                             # rv_yolox fires in a dark room with nobody in view (fusion_tables.md, sessions 15-16)
   folders: null              # real data instead of simulation: {train: [DIR, ...], val: [...], test: [...]},
                              # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
   frame_stride: 4            # every 4th camera frame (3.75 Hz): neighbouring frames are nearly the same image
