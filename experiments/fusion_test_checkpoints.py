@@ -21,17 +21,9 @@ from torch.utils.data import DataLoader
 
 from radteach.data.fusion_frames import FusionFrames, collate_detection
 from radteach.systems.fusion_detection import FusionDetectionSystem
-from radteach.tasks.fusion_det import _load_sessions, _student, doppler_frames
+from radteach.tasks.fusion_det import _load_sessions, doppler_frames, load_detector
 
 MIN_SCORE = 0.3  # as the detection figure's boxes
-
-
-def load(cfg, student: str, ckpt: Path) -> FusionDetectionSystem:
-    system = FusionDetectionSystem(
-        _student(cfg, student, 1), optimizer=None, **OmegaConf.to_container(cfg.fusion_det.system, resolve=True)
-    )
-    system.load_state_dict(torch.load(ckpt, map_location="cpu", weights_only=False)["state_dict"])
-    return system.eval()
 
 
 def test(system: FusionDetectionSystem, loader: DataLoader) -> dict[str, float]:
@@ -59,17 +51,21 @@ def main() -> None:
     torch.set_num_threads(1)
     cfg = OmegaConf.load(args.run / "config.yaml")
     sessions = _load_sessions(cfg, ("test",))[0]["test"]
-    frames = {s.name: FusionFrames([s], doppler_frames=doppler_frames(cfg)) for s in sessions}
-    loader = DataLoader(
-        FusionFrames(sessions, doppler_frames=doppler_frames(cfg)), batch_size=8, collate_fn=collate_detection
-    )
+
+    def loader(of: list) -> DataLoader:
+        return DataLoader(
+            FusionFrames(of, doppler_frames=doppler_frames(cfg)), batch_size=8, collate_fn=collate_detection
+        )
+
+    pooled = loader(sessions)
+    each = {s.name: loader([s]) for s in sessions}
     results = {}
     for ckpt in args.ckpts:
-        system = load(cfg, args.student, ckpt)
-        metrics = {f"{args.student}/test/{k}": float(v) for k, v in test(system, loader).items()}
+        system = load_detector(args.run, args.student, checkpoint=ckpt).eval()
+        metrics = {f"{args.student}/test/{k}": float(v) for k, v in test(system, pooled).items()}
         print(f"{ckpt}: AP50 {metrics[f'{args.student}/test/AP50']:.3f} AP {metrics[f'{args.student}/test/AP']:.3f}")
         for s in sessions:
-            one = DataLoader(frames[s.name], batch_size=8, collate_fn=collate_detection)
+            one = each[s.name]
             if not any(len(b) for b in s.boxes):
                 alarms = false_alarms(system, one)
                 metrics[f"{args.student}/test/{s.name}/false_alarms_per_frame"] = alarms

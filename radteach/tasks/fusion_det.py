@@ -322,9 +322,9 @@ def save_figure(systems: dict[str, Any], test_set, out: Path, figure: DictConfig
     print(f"figure: {info['path']} ({info['group']}, display gain {info['gain']:.1f})")
 
 
-def load_detector(run: Path, name: str, num_classes: int = 1):
-    """Student ``name`` of a finished run (its ``config.yaml`` and ``<name>/checkpoints/best.ckpt``) as a
-    `FusionDetectionSystem`."""
+def load_detector(run: Path, name: str, num_classes: int = 1, checkpoint: Path | None = None):
+    """Student ``name`` of a finished run (its ``config.yaml`` and ``checkpoint``, default
+    ``<name>/checkpoints/best.ckpt``) as a `FusionDetectionSystem`."""
     import torch
 
     from radteach.errors import ConfigError
@@ -332,7 +332,7 @@ def load_detector(run: Path, name: str, num_classes: int = 1):
 
     run = Path(run)
     cfg = OmegaConf.load(run / "config.yaml")
-    path = run / name / "checkpoints" / "best.ckpt"
+    path = Path(checkpoint) if checkpoint is not None else run / name / "checkpoints" / "best.ckpt"
     if not path.is_file():
         raise ConfigError(f"{path}: no checkpoint, expected a run with validation data (the checkpoint callback)")
     system = FusionDetectionSystem(
