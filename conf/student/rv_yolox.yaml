@@ -7,4 +7,5 @@ depth: null
 width: null
 radar: true
 radar_width: null            # the radar backbone's width multiplier (null: the image backbone's)
-fusion_hidden: null          # W0's output channels (null: half the radar stage's channels)
+fusion_hidden: null          # W0's output channels per kernel (null: half the radar stage's channels)
+fusion_kernels: [1]          # W0's parallel conv kernels, concatenated; [1, 3, 5]: RV-YOLOX's multi-scale block

@@ -11,3 +11,4 @@ radar_input: learned
 radar_radius_px: 4
 radar_width: null
 fusion_hidden: null
+fusion_kernels: [1]

@@ -224,21 +224,27 @@ class DecoupledHead(nn.Module):
 class RadarAttentionFusion(nn.Module):
     """RV-YOLOX's fusion block: ``F_image · W1 τ(W0 σ(F_radar))``, a one-channel spatial attention map.
 
-    W1's bias starts at 1 and its weights small, so the fused network starts close to the camera-only one.
+    W0 is one conv per entry of ``kernels``, run in parallel on σ(F_radar) and concatenated (RV-YOLOX's
+    "three parallel convolution layers of 1×1, 3×3 and 5×5 for multi-scale fusion" with ``(1, 3, 5)``; the
+    default ``(1,)`` is the plain 1×1 W0); each gives ``hidden`` channels. W1's bias starts at 1 and its weights
+    small, so the fused network starts close to the camera-only one.
     """
 
-    def __init__(self, radar_channels: int, hidden: int | None = None):
+    def __init__(self, radar_channels: int, hidden: int | None = None, kernels: tuple[int, ...] = (1,)):
         super().__init__()
+        if not kernels or any(int(k) < 1 or int(k) % 2 == 0 for k in kernels):
+            raise ConfigError(f"student.fusion_kernels is {list(kernels)}, expected odd kernel sizes >= 1")
         hidden = hidden or max(4, radar_channels // 2)
-        self.w0 = nn.Conv2d(radar_channels, hidden, 1)
-        self.w1 = nn.Conv2d(hidden, 1, 1)
+        self.w0 = nn.ModuleList(nn.Conv2d(radar_channels, hidden, int(k), padding=int(k) // 2) for k in kernels)
+        self.w1 = nn.Conv2d(hidden * len(kernels), 1, 1)
         with torch.no_grad():
             self.w1.weight.mul_(0.1)
             self.w1.bias.fill_(1.0)
 
     def attention(self, radar: torch.Tensor) -> torch.Tensor:
         """``[B, 1, h, w]`` attention from radar features ``[B, C_r, h, w]``."""
-        return self.w1(torch.relu(self.w0(torch.sigmoid(radar))))
+        gate = torch.sigmoid(radar)
+        return self.w1(torch.relu(torch.cat([conv(gate) for conv in self.w0], dim=1)))
 
     def forward(self, image: torch.Tensor, radar: torch.Tensor) -> torch.Tensor:
         return image * self.attention(radar)
@@ -312,7 +318,8 @@ class YOLOX(nn.Module):
 
     num_classes: object classes (the simulator's: 1, person). size: a key of `SIZES`; depth / width
     override its multipliers. radar_width: the radar backbone's width multiplier (default: ``width``).
-    fusion_hidden: W0's output channels (default: half the radar stage's channels).
+    fusion_hidden: W0's output channels per kernel (default: half the radar stage's channels).
+    fusion_kernels: W0's parallel conv kernel sizes (`RadarAttentionFusion`; RV-YOLOX's are 1, 3, 5).
     radar_input: ``image`` (the fixed depth / velocity / SNR pseudo-image of the batch, ``radar_image``) or
     ``learned`` (RV-YOLOX's: `PointFeatureNet` gives each drawn point 3 features, drawn as disks of
     ``radar_radius_px`` at its pixel, trained with the detector; reads ``radar_points``, ``radar_pixels``,
@@ -330,6 +337,7 @@ class YOLOX(nn.Module):
         radar: bool = False,
         radar_width: float | None = None,
         fusion_hidden: int | None = None,
+        fusion_kernels: tuple[int, ...] | list[int] = (1,),
         radar_input: str = "image",
         radar_radius_px: int = 4,
     ):
@@ -352,7 +360,9 @@ class YOLOX(nn.Module):
             if radar_input == "learned":
                 self.point_net = PointFeatureNet()
             self.radar_backbone = CSPDarknet(3, depth, float(radar_width or width))
-            self.fusion = nn.ModuleList(RadarAttentionFusion(c, fusion_hidden) for c in self.radar_backbone.channels)
+            kernels = tuple(fusion_kernels)
+            fusion = (RadarAttentionFusion(c, fusion_hidden, kernels) for c in self.radar_backbone.channels)
+            self.fusion = nn.ModuleList(fusion)
         self.neck = PAFPN(channels, depth)
         self.head = DecoupledHead(self.num_classes, channels, width)
 

@@ -10,6 +10,7 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from student_configs import classifier_configs, detector_configs
+from torch.nn import functional as F
 
 from radteach.errors import ConfigError
 from radteach.models.yolox import YOLOX, RadarAttentionFusion, detect
@@ -28,14 +29,14 @@ def one_thread():
 
 
 def test_the_detector_configs_are_found_and_kept_apart_from_the_classifiers():
-    assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox", "rv_yolox_learned"}
+    assert {p.stem for p in detector_configs()} >= {"yolox", "rv_yolox", "rv_yolox_learned", "rv_yolox_ms"}
     assert not {p.stem for p in classifier_configs()} & {"yolox", "rv_yolox"}
 
 
-@pytest.mark.parametrize("name", ["yolox", "rv_yolox"])
+@pytest.mark.parametrize("name", ["yolox", "rv_yolox", "rv_yolox_ms"])
 def test_configs_build_and_outputs_have_the_anchor_layout(name):
     model = instantiate(OmegaConf.load(CONF / f"{name}.yaml"), num_classes=2)
-    assert model.radar == (name == "rv_yolox")
+    assert model.radar == name.startswith("rv_")
     batch = model.input_spec.dummy_batch(2, free=(240, 320))
     assert set(batch) == ({"image", "radar_image"} if model.radar else {"image"})
     out = model(batch)
@@ -68,11 +69,34 @@ def test_fusion_block_is_image_times_radar_attention():
     image, radar = torch.randn(2, 5, 7, 9), torch.randn(2, 6, 7, 9)
     fused = block(image, radar)
     assert fused.shape == image.shape
-    w0, b0 = block.w0.weight[:, :, 0, 0], block.w0.bias
+    w0, b0 = block.w0[0].weight[:, :, 0, 0], block.w0[0].bias
     w1, b1 = block.w1.weight[:, :, 0, 0], block.w1.bias
     hidden = torch.relu(torch.einsum("oc,bchw->bohw", w0, torch.sigmoid(radar)) + b0[None, :, None, None])
     attention = torch.einsum("oc,bchw->bohw", w1, hidden) + b1[None, :, None, None]  # [2, 1, 7, 9]
     torch.testing.assert_close(fused, image * attention)
+
+
+def test_multi_scale_fusion_concatenates_parallel_convs_of_the_radar_features():
+    torch.manual_seed(0)
+    block = RadarAttentionFusion(radar_channels=3, hidden=2, kernels=(1, 3, 5))
+    assert [c.kernel_size for c in block.w0] == [(1, 1), (3, 3), (5, 5)] and block.w1.in_channels == 6
+    image, radar = torch.randn(1, 4, 11, 11), torch.randn(1, 3, 11, 11)
+    gate = torch.sigmoid(radar)
+    convs = zip(block.w0, (1, 3, 5), strict=True)
+    hidden = torch.cat([F.conv2d(gate, c.weight, c.bias, padding=k // 2) for c, k in convs], dim=1)
+    attention = F.conv2d(torch.relu(hidden), block.w1.weight, block.w1.bias)
+    torch.testing.assert_close(block(image, radar), image * attention)
+    # A change of the radar features at one cell reaches the attention 2 cells away (the 5×5 conv), not 3.
+    bumped = radar.clone()
+    bumped[0, :, 5, 5] += 3.0
+    moved = (block.attention(bumped) - block.attention(radar)).abs()[0, 0] > 1e-7
+    near = torch.zeros(11, 11, dtype=torch.bool)
+    near[3:8, 3:8] = True  # within 2 cells
+    ring = near.clone()
+    ring[4:7, 4:7] = False  # exactly 2 cells away: only the 5×5 conv sees the bump there
+    assert moved[ring].any() and not moved[~near].any()
+    with pytest.raises(ConfigError, match="fusion_kernels"):
+        RadarAttentionFusion(radar_channels=3, kernels=(1, 2))
 
 
 def test_camera_only_network_is_the_fused_one_without_the_radar_branch():
