@@ -241,6 +241,13 @@ class RadarAttentionFusion(nn.Module):
             self.w1.weight.mul_(0.1)
             self.w1.bias.fill_(1.0)
 
+    def _load_from_state_dict(self, state_dict: dict, prefix: str, *args: Any, **kwargs: Any) -> None:
+        """Checkpoints from before ``kernels`` (one 1×1 W0 as ``w0.weight``) load as ``kernels=(1,)``."""
+        for name in ("weight", "bias"):
+            if f"{prefix}w0.{name}" in state_dict:
+                state_dict[f"{prefix}w0.0.{name}"] = state_dict.pop(f"{prefix}w0.{name}")
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
+
     def attention(self, radar: torch.Tensor) -> torch.Tensor:
         """``[B, 1, h, w]`` attention from radar features ``[B, C_r, h, w]``."""
         gate = torch.sigmoid(radar)

@@ -99,6 +99,14 @@ def test_multi_scale_fusion_concatenates_parallel_convs_of_the_radar_features():
         RadarAttentionFusion(radar_channels=3, kernels=(1, 2))
 
 
+def test_a_checkpoint_of_the_single_conv_fusion_block_still_loads():
+    block = RadarAttentionFusion(radar_channels=6, hidden=4)
+    old = {k.replace("w0.0.", "w0."): v + 1.0 for k, v in block.state_dict().items()}
+    assert "w0.weight" in old
+    block.load_state_dict(old)
+    torch.testing.assert_close(block.w0[0].weight, old["w0.weight"])
+
+
 def test_camera_only_network_is_the_fused_one_without_the_radar_branch():
     cam, fused = YOLOX(radar=False), YOLOX(radar=True)
     names = {n for n, _ in cam.named_parameters()}
