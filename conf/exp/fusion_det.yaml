@@ -21,7 +21,8 @@ fusion_det:
   labels: truth              # the training and validation boxes: truth (the simulator's) | teacher (the camera
                              # teacher's confirmed tracks: the teacher-student variant; test boxes are always true)
   students: [yolox, rv_yolox]  # conf/student files; trained identically, the deltas are second − first
-                             # (also faster_rcnn, rcf: torchvision's Faster R-CNN losses instead of SimOTA)
+                             # (also faster_rcnn, rcf: torchvision's Faster R-CNN losses instead of SimOTA;
+                             # rv_yolox_ms: the paper's multi-scale fusion block, better in the dark: session 17)
   size: cpu                  # student.size for both: cpu (2 CPU cores), nano, tiny, s, m, l, x (YOLOX's)
   depth: null                # override the size's multipliers
   width: null
@@ -34,7 +35,7 @@ fusion_det:
     test: 4
     empty: 0                 # extra training scenes per environment with nobody in them (sim.num_people 0; seeds
                              # after the test ones): without, a dark training frame nearly always holds a person and
-                             # rv_yolox fires in a dark room with nobody in view (fusion_tables.md, sessions 15-16)
+                             # rv_yolox fires in a dark room with nobody in view (fusion_tables.md, sessions 15-17)
   folders: null              # real data instead of simulation: {train: [DIR, ...], val: [...], test: [...]},
                              # each DIR a fusion folder (data_schema/fusion_folder.md); envs and sessions are unused
   frame_stride: 4            # every 4th camera frame (3.75 Hz): neighbouring frames are nearly the same image
