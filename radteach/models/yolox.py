@@ -232,10 +232,11 @@ class RadarAttentionFusion(nn.Module):
 
     def __init__(self, radar_channels: int, hidden: int | None = None, kernels: tuple[int, ...] = (1,)):
         super().__init__()
-        if not kernels or any(int(k) < 1 or int(k) % 2 == 0 for k in kernels):
+        kernels = tuple(int(k) for k in kernels)
+        if not kernels or any(k < 1 or k % 2 == 0 for k in kernels):
             raise ConfigError(f"student.fusion_kernels is {list(kernels)}, expected odd kernel sizes >= 1")
         hidden = hidden or max(4, radar_channels // 2)
-        self.w0 = nn.ModuleList(nn.Conv2d(radar_channels, hidden, int(k), padding=int(k) // 2) for k in kernels)
+        self.w0 = nn.ModuleList(nn.Conv2d(radar_channels, hidden, k, padding=k // 2) for k in kernels)
         self.w1 = nn.Conv2d(hidden * len(kernels), 1, 1)
         with torch.no_grad():
             self.w1.weight.mul_(0.1)
@@ -367,9 +368,9 @@ class YOLOX(nn.Module):
             if radar_input == "learned":
                 self.point_net = PointFeatureNet()
             self.radar_backbone = CSPDarknet(3, depth, float(radar_width or width))
-            kernels = tuple(fusion_kernels)
-            fusion = (RadarAttentionFusion(c, fusion_hidden, kernels) for c in self.radar_backbone.channels)
-            self.fusion = nn.ModuleList(fusion)
+            self.fusion = nn.ModuleList(
+                RadarAttentionFusion(c, fusion_hidden, tuple(fusion_kernels)) for c in self.radar_backbone.channels
+            )
         self.neck = PAFPN(channels, depth)
         self.head = DecoupledHead(self.num_classes, channels, width)
 
