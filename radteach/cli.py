@@ -27,7 +27,7 @@ TASKS: dict[str, tuple[str, str]] = {
     "evaluate-teacher": ("radteach.tasks.evaluate_teacher:main",
                          "camera teacher vs simulator ground truth: AP50, PCK, activity accuracy (Hydra)"),
     "label": ("radteach.tasks.label:main", "radar DSP + camera teacher + labeler: session -> labeled radar folder"),
-    "bench": ("radteach.bench:main", "throughput / memory benchmarks: bench dsp, bench sim"),
+    "bench": ("radteach.bench:main", "throughput / memory benchmarks: bench dsp|sim|teacher|label|radhar|detect"),
     "validate": ("radteach.tasks.validate:main", "check a session folder: files, schemas, timestamps, frame counts"),
 }
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
 import importlib
+import json
 import sys
+from pathlib import Path
 
 PARTS = {
     "dsp": ("radteach.bench.dsp", "radar front end stages and whole chain, one thread"),
@@ -13,6 +16,21 @@ PARTS = {
     "radhar": ("radteach.bench.radhar", "RadHAR root: parse seconds cold (fresh cache) and warm, voxels/window"),
     "detect": ("radteach.bench.detect", "fusion detectors (yolox, rv_yolox) frames/s at 320x240"),
 }
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
+    """A benchmark's arguments; refuses, before any work, a ``--json`` file that exists (never overwritten)."""
+    args = parser.parse_args(argv)
+    if getattr(args, "json", None) and Path(args.json).exists():
+        parser.error(f"--json {args.json} exists, expected a new file (it is not overwritten)")
+    return args
+
+
+def write_json(path: str | None, result: dict) -> None:
+    """The figures as a JSON file at ``path`` (nothing when ``path`` is None)."""
+    if path:
+        with open(path, "x") as f:
+            f.write(json.dumps(result, indent=2) + "\n")
 
 
 def main(argv: list[str]) -> int:

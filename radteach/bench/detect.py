@@ -11,13 +11,14 @@ Inputs are random (the cost does not depend on the content).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
 
 import numpy as np
 import torch
+
+from radteach.bench import parse_args, write_json
 
 
 def _radar_draw_seconds(points: int, repeats: int = 50) -> float:
@@ -82,7 +83,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--points", type=int, default=64, help="radar points per frame for the drawing time")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
     if args.threads:
         torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -116,7 +117,5 @@ def main(argv: list[str]) -> int:
             result[f"{name}/radar_image_s"] = _radar_draw_seconds(args.points)
     for k, v in result.items():
         print(f"{k:30s} {v:.4f}" if isinstance(v, float) else f"{k:30s} {v}")
-    if args.json:
-        with open(args.json, "x") as f:
-            json.dump(result, f, indent=2)
+    write_json(args.json, result)
     return 0

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import itertools
-import json
 import platform
 import resource
 import subprocess
@@ -25,6 +24,7 @@ import numpy as np
 import scipy.fft
 from threadpoolctl import threadpool_limits
 
+from radteach.bench import parse_args, write_json
 from radteach.io import dca1000, ti_cfg
 from radteach.profiles import DEFAULT_PROFILE
 from radteach.radar import fft
@@ -132,7 +132,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--memory", action="store_true", help="also run dsp over a large capture")
     parser.add_argument("--memory-gb", type=float, default=2.0)
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
 
     cfg = ti_cfg.load(args.cfg)
     scene = SceneSettings(num_targets=args.targets, limb_points=16)
@@ -157,6 +157,5 @@ def main(argv: list[str]) -> int:
         m = result["memory"]
         print(f"  dsp on a {m['capture_gb']:.2f} GB capture ({m['frames']} frames): peak memory "
               f"{m['peak_rss_mb']:.0f} MB, {m['frames_per_s']:.0f} frames/s including I/O and plots")
-    if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2))
+    write_json(args.json, result)
     return 0

@@ -9,7 +9,6 @@ the seconds to voxelise every window once. One process.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import sys
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from radteach.bench import parse_args, write_json
 from radteach.errors import RadteachWarning
 from radteach.io.radhar import find_files, load_root
 
@@ -67,7 +67,7 @@ def main(argv: list[str]) -> int:
                         help="folder in which the temporary cache is made (default: the system's temporary folder)")
     parser.add_argument("--voxel-windows", type=int, default=500, help="windows voxelised for the voxel timing")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
     r = bench_parse(args.train_root, args.cache_dir, args.voxel_windows)
     print(f"radteach bench radhar: {r['train_root']}, {r['files']} files, {r['megabytes']:.0f} MB of text, "
           f"one process ({os.cpu_count()} cores here), python {sys.version.split()[0]}")
@@ -76,6 +76,5 @@ def main(argv: list[str]) -> int:
     print(f"  warm load (from cache):     {r['warm_s']:8.2f} s  ({r['cold_s'] / r['warm_s']:.0f}x faster; "
           f"cache {r['cache_megabytes']:.0f} MB)")
     print(f"  voxels of one window [60, 10, 32, 32]: {r['voxel_window_ms']:.2f} ms")
-    if args.json:
-        Path(args.json).write_text(json.dumps(r, indent=2) + "\n")
+    write_json(args.json, r)
     return 0

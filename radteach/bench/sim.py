@@ -9,15 +9,14 @@ frames/s at 320×240 with the same 3 people, at office light (400 lx) and in the
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import time
-from pathlib import Path
 
 import cv2
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from radteach.bench import parse_args, write_json
 from radteach.config import compose, to_settings
 from radteach.io import ti_cfg
 from radteach.profiles import DEFAULT_PROFILE
@@ -43,7 +42,7 @@ def main(argv: list[str]) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=100, help="timed frames per measurement")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
 
     composed = compose("simulate", ["out=unused"])
     sim = to_settings(SimSettings, composed.sim, "sim")
@@ -83,6 +82,5 @@ def main(argv: list[str]) -> int:
     for name, r in result.items():
         if name != "machine":
             print(f"  {name:<14} {r['ms_per_frame']:8.2f} ms/frame  {r['frames_per_s']:8.1f} frames/s")
-    if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2))
+    write_json(args.json, result)
     return 0

@@ -9,13 +9,13 @@ seconds spent in each model. Target: ≥ 15 frames/s (real time for a 15 fps cam
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
 
 import torch
 
+from radteach.bench import parse_args, write_json
 from radteach.config import compose
 from radteach.tasks.common import build_teacher, simulated_sessions
 
@@ -51,7 +51,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument(
         "overrides", nargs="*", help="Hydra overrides of evaluate_teacher.yaml, e.g. teacher/detector=hog"
     )
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
     if args.threads:
         torch.set_num_threads(args.threads)
     cfg = compose("evaluate_teacher", ["sim.num_people=3", "seeds=[9100]", *args.overrides])
@@ -83,7 +83,5 @@ def main(argv: list[str]) -> int:
     }
     for k, v in result.items():
         print(f"{k:14s} {v:.3f}" if isinstance(v, float) else f"{k:14s} {v}")
-    if args.json:
-        with open(args.json, "x") as f:
-            json.dump(result, f, indent=2)
+    write_json(args.json, result)
     return 0
