@@ -4,19 +4,8 @@ from __future__ import annotations
 
 import json
 
-import pytest
-import torch
-
 from radteach.bench import PARTS
 from radteach.bench.detect import main
-
-
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """The run sets torch's thread count (``threads: 1``, ``--threads 1``); later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
 
 
 def test_bench_detect_writes_frames_per_second_of_both_detectors(tmp_path):

@@ -5,17 +5,8 @@ from __future__ import annotations
 import json
 
 import pytest
-import torch
 
 from radteach.bench.label import main
-
-
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """``--threads 1`` sets torch's thread count; later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
 
 
 def test_bench_label_counts_the_session_and_its_labeled_samples(tmp_path):

@@ -6,18 +6,7 @@ from __future__ import annotations
 import importlib
 import json
 
-import pytest
-import torch
-
 from radteach.bench import PARTS
-
-
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """``--threads`` sets torch's thread count; later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
 
 
 def run_part(part: str, args: list[str], out) -> dict:

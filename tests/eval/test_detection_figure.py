@@ -19,14 +19,6 @@ from radteach.eval.detection_figure import darkest_group, detection_figure, pick
 W, H = 64, 48
 
 
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """The experiment run sets torch's thread count; later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
-
-
 def _session(name: str, group: str, level: int, n: int = 5) -> FusionSession:
     imager = RadarImager(
         [[50.0, 0, W / 2], [0, 50.0, H / 2], [0, 0, 1]], np.zeros(5), np.eye(3), np.zeros(3), W, H, RadarImageSettings()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-import torch
 
 from radteach.config import compose
 from radteach.errors import ConfigError
@@ -13,14 +12,6 @@ from radteach.tasks.fusion_det import _load_sessions, session_seeds
 from radteach.tasks.train import train
 
 NAMES = ("AP", "AP50", "AP75", "APs", "APm", "APl", "AR1", "AR10", "AR100")
-
-
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """The run sets torch's thread count (``threads: 1``, ``--threads 1``); later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
 
 
 def test_split_seeds_are_disjoint_sessions():

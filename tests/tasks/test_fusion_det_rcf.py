@@ -4,18 +4,9 @@ metrics.json keys as yolox / rv_yolox, per environment, and the radar clusters' 
 from __future__ import annotations
 
 import pytest
-import torch
 from test_fusion_det import NAMES, smoke
 
 from radteach.tasks.train import train
-
-
-@pytest.fixture(autouse=True)
-def restore_threads():
-    """The run sets torch's thread count (``threads: 1``); later tests get theirs back."""
-    threads = torch.get_num_threads()
-    yield
-    torch.set_num_threads(threads)
 
 
 def test_faster_rcnn_and_rcf_run_end_to_end_in_smoke_mode(tmp_path):
