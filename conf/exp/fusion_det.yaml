@@ -22,7 +22,7 @@ fusion_det:
                              # teacher's confirmed tracks: the teacher-student variant; test boxes are always true)
   students: [yolox, rv_yolox]  # conf/student files; trained identically, the deltas are second − first
                              # (also faster_rcnn, rcf: torchvision's Faster R-CNN losses instead of SimOTA;
-                             # rv_yolox_ms: the paper's multi-scale fusion block, better in the dark: session 17)
+                             # rv_yolox_ms: the paper's multi-scale fusion block, level with rv_yolox: session 18)
   size: cpu                  # student.size for both: cpu (2 CPU cores), nano, tiny, s, m, l, x (YOLOX's)
   depth: null                # override the size's multipliers
   width: null
