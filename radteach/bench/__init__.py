@@ -21,7 +21,7 @@ PARTS = {
 def parse_args(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
     """A benchmark's arguments; refuses, before any work, a ``--json`` file that exists (never overwritten)."""
     args = parser.parse_args(argv)
-    if getattr(args, "json", None) and Path(args.json).exists():
+    if args.json and Path(args.json).exists():
         parser.error(f"--json {args.json} exists, expected a new file (it is not overwritten)")
     return args
 
