@@ -174,6 +174,20 @@ def _check(frames: np.ndarray, targets: FrameTargets, what: str) -> None:
         raise ConfigError(f"{what}: no training frames or no people in them, expected some of each")
 
 
+def _fit(trainer: L.Trainer, system: L.LightningModule, loader: DataLoader) -> dict[str, float]:
+    """Train in this process (the frames are in memory) and return the flat training metrics."""
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():  # in-process loading is deliberate
+        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+        warnings.filterwarnings("ignore", message=".*no `val_dataloader`.*")
+        trainer.fit(system, loader)
+    return {
+        "train/loss": float(trainer.callback_metrics.get("train/loss", math.nan)),
+        "train/time_s": time.perf_counter() - t0,
+        "train/epochs": float(trainer.current_epoch),
+    }
+
+
 def train_detector(
     frames: np.ndarray,
     targets: FrameTargets,
@@ -212,18 +226,8 @@ def train_detector(
     opt, sched = _optim(s.lr, s.weight_decay, s.epochs * len(loader))
     system = CenterNetSystem(model, opt, sched)
     trainer = _trainer(s.epochs, s.max_time_s, s.progress, s.precision)
-    t0 = time.perf_counter()
-    with warnings.catch_warnings():  # in-process loading is deliberate: the frames are in memory
-        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
-        warnings.filterwarnings("ignore", message=".*no `val_dataloader`.*")
-        trainer.fit(system, loader)
-    elapsed = time.perf_counter() - t0
+    metrics = _fit(trainer, system, loader)
     model = model.to(memory_format=torch.contiguous_format).eval()
-    metrics = {
-        "train/loss": float(trainer.callback_metrics.get("train/loss", math.nan)),
-        "train/time_s": elapsed,
-        "train/epochs": float(trainer.current_epoch),
-    }
     if val is not None:
         from radteach.eval.teacher_metrics import det_ap50
 
@@ -292,18 +296,8 @@ def train_pose(
     opt, sched = _optim(s.lr, s.weight_decay, s.epochs * len(loader))
     system = HeatmapPoseSystem(model, opt, sched, loss=s.loss)
     trainer = _trainer(s.epochs, s.max_time_s, s.progress, s.precision)
-    t0 = time.perf_counter()
-    with warnings.catch_warnings():  # in-process loading is deliberate: the frames are in memory
-        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
-        warnings.filterwarnings("ignore", message=".*no `val_dataloader`.*")
-        trainer.fit(system, loader)
-    elapsed = time.perf_counter() - t0
+    metrics = _fit(trainer, system, loader)
     model = model.to(memory_format=torch.contiguous_format).eval()
-    metrics = {
-        "train/loss": float(trainer.callback_metrics.get("train/loss", math.nan)),
-        "train/time_s": elapsed,
-        "train/epochs": float(trainer.current_epoch),
-    }
     if val is not None:
         metrics["val/pose_pck"] = pose_pck_on_truth_boxes(model, s.margin, *val)
     meta = {"margin": s.margin, "trained_on_people": int(len(data)), "settings": asdict(s), "metrics": metrics}
