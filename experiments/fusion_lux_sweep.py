@@ -30,6 +30,7 @@ from radteach.data.radar_image import RadarImageSettings
 from radteach.eval.camera_truth import camera_truth
 from radteach.io.session import load_ground_truth, load_session
 from radteach.radar.frame_points import FramePoints
+from radteach.systems.fusion_detection import FusionDetectionSystem
 from radteach.tasks.common import simulated_sessions
 from radteach.tasks.fusion_det import doppler_frames, load_detector, proposal_settings, session_seeds
 from radteach.tasks.prepare_points import prepare_points
@@ -44,6 +45,7 @@ def test_sessions(cfg: DictConfig, env: DictConfig) -> list:
     radar = OmegaConf.to_container(cfg.radar, resolve=True)
     points = prepare_points(paths, radar, cache, workers=1, keep_rd=doppler_frames(cfg) > 0)
     settings = to_settings(RadarImageSettings, fd.radar_image, "fusion_det.radar_image")
+    proposals = proposal_settings(cfg)
     out = []
     for path, frame_points in zip(paths, points, strict=True):
         session = load_session(path)
@@ -56,15 +58,14 @@ def test_sessions(cfg: DictConfig, env: DictConfig) -> list:
                 settings,
                 frame_stride=int(fd.frame_stride),
                 group=f"{env.lux} lx",
-                proposals=proposal_settings(cfg),
+                proposals=proposals,
             )
         )
     return out
 
 
-def test_ap(run: Path, student: str, ckpt: Path | None, cfg: DictConfig, sessions: list) -> dict[str, float]:
-    """Pooled AP50 and AP of checkpoint ``ckpt`` (None: the run's best) of ``student`` on ``sessions``."""
-    system = load_detector(run, student, checkpoint=ckpt).eval()
+def test_ap(system: FusionDetectionSystem, cfg: DictConfig, sessions: list) -> dict[str, float]:
+    """Pooled AP50 and AP of a loaded detector on ``sessions``."""
     loader = DataLoader(
         FusionFrames(sessions, doppler_frames=doppler_frames(cfg)), batch_size=8, collate_fn=collate_detection
     )
@@ -115,7 +116,7 @@ def main() -> None:
     sessions: dict[tuple[int, float], list] = {}  # (first seed, lux) → test sessions, shared by a draw's runs
     for spec in args.runs:
         run, student, *ckpt = spec.split(":")
-        checkpoint = Path(ckpt[0]) if ckpt else None
+        system = load_detector(Path(run), student, checkpoint=Path(ckpt[0]) if ckpt else None).eval()
         cfg = OmegaConf.load(Path(run) / "config.yaml")
         results[spec] = {}
         for lux in args.lux:
@@ -124,7 +125,7 @@ def main() -> None:
                 env = OmegaConf.load(config_dir() / "env" / f"{args.env}.yaml")
                 env.lux = lux
                 sessions[key] = test_sessions(cfg, env)
-            ap = results[spec][str(lux)] = test_ap(Path(run), student, checkpoint, cfg, sessions[key])
+            ap = results[spec][str(lux)] = test_ap(system, cfg, sessions[key])
             print(f"{spec} {lux:g} lx: AP50 {ap['AP50']:.3f} AP {ap['AP']:.3f}")
     args.out.write_text(json.dumps(results, indent=1))
     if args.png is not None:
