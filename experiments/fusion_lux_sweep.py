@@ -64,6 +64,15 @@ def test_sessions(cfg: DictConfig, env: DictConfig) -> list:
     return out
 
 
+def scene_key(cfg: DictConfig, lux: float) -> str:
+    """What `test_sessions` reads from a run's config, with the light level: runs whose keys agree share scenes."""
+    fd = cfg.fusion_det
+    parts = {"lux": lux, "sim": cfg.sim, "radar": cfg.radar, "sessions": fd.sessions, "frame_stride": fd.frame_stride,
+             "radar_image": fd.radar_image, "radar_proposals": fd.get("radar_proposals"),
+             "doppler_frames": doppler_frames(cfg)}
+    return json.dumps(OmegaConf.to_container(OmegaConf.create(parts), resolve=True), sort_keys=True)
+
+
 def test_ap(system: FusionDetectionSystem, cfg: DictConfig, sessions: list) -> dict[str, float]:
     """Pooled AP50 and AP of a loaded detector on ``sessions``."""
     loader = DataLoader(
@@ -113,14 +122,14 @@ def main() -> None:
             raise SystemExit(f"{path}: exists; choose another name (radteach never overwrites a file)")
     torch.set_num_threads(1)
     results: dict[str, dict[str, dict[str, float]]] = {}
-    sessions: dict[tuple[int, float], list] = {}  # (first seed, lux) → test sessions, shared by a draw's runs
+    sessions: dict[str, list] = {}  # scene_key → test sessions, shared by the runs of a draw
     for spec in args.runs:
         run, student, *ckpt = spec.split(":")
         system = load_detector(Path(run), student, checkpoint=Path(ckpt[0]) if ckpt else None).eval()
         cfg = OmegaConf.load(Path(run) / "config.yaml")
         results[spec] = {}
         for lux in args.lux:
-            key = (int(cfg.fusion_det.sessions.first_seed), lux)
+            key = scene_key(cfg, lux)
             if key not in sessions:
                 env = OmegaConf.load(config_dir() / "env" / f"{args.env}.yaml")
                 env.lux = lux
