@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import socket
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 
@@ -29,3 +32,11 @@ def settings_key(settings: Mapping[str, Any], neutral: Mapping[str, Any] | None 
     """12 hex digits of the SHA-256 of ``settings`` (less ``neutral`` entries) as sorted JSON."""
     blob = json.dumps(without_neutral(settings, neutral or {}), sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def partial_path(final: Path) -> Path:
+    """A private scratch name beside ``final`` for writing it before the rename that publishes it.
+
+    Host and process id make it unique among processes sharing the cache, also on a cluster's shared disk.
+    """
+    return final.with_name(f".partial-{final.name}-{socket.gethostname()}-{os.getpid()}")

@@ -11,13 +11,12 @@ session that a later run would trust.
 from __future__ import annotations
 
 import dataclasses
-import os
 import shutil
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from radteach.cache_key import settings_key
+from radteach.cache_key import partial_path, settings_key
 from radteach.sim.settings import EnvSettings, SimSettings
 
 # Bump when the simulator's output changes for the same settings, so that old caches are not reused.
@@ -48,7 +47,7 @@ def _simulate_one(sim: SimSettings, env: EnvSettings, final: str) -> str:
     cv2.setNumThreads(1)
     final_path = Path(final)
     # Written inside a private folder under its final name (the session's name), then moved.
-    scratch = final_path.with_name(f".partial-{final_path.name}-{os.getpid()}")
+    scratch = partial_path(final_path)
     if scratch.exists():
         shutil.rmtree(scratch)
     simulate_session(sim, env, scratch / final_path.name)

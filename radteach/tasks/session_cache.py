@@ -6,17 +6,18 @@ interrupted run leaves no half-written result; a folder counts as done when its 
 
 from __future__ import annotations
 
-import os
 import shutil
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from radteach.cache_key import partial_path
+
 
 def new_partial(out: Path) -> Path:
     """An empty private folder beside ``out`` to write the result into (see `publish`)."""
-    partial = out.with_name(f".partial-{out.name}-{os.getpid()}")
+    partial = partial_path(out)
     if partial.exists():
         shutil.rmtree(partial)
     partial.mkdir(parents=True)

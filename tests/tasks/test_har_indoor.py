@@ -90,8 +90,8 @@ def test_learning_curve_larger_than_the_training_sessions_is_refused_before_any_
     assert not (tmp_path / "cache").exists()
 
 
-@pytest.mark.slow
-def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
+def run_env_sweep_smoke(tmp_path, *overrides: str):
+    """`train +exp=env_sweep` in smoke mode in a subprocess; returns the sweep folder."""
     import subprocess
     import sys
 
@@ -108,14 +108,39 @@ def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
         f"cache_dir={tmp_path / 'cache'}",
         "logger=csv",
         "workers=1",
-        "hydra.sweeper.params.sweep_case=outdoor_near",
-        "hydra.sweeper.params.seed=0",
         f"hydra.sweep.dir={sweep}",
+        *overrides,
     ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-2000:]
+    return sweep
+
+
+@pytest.mark.slow
+def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
+    sweep = run_env_sweep_smoke(tmp_path, "hydra.sweeper.params.sweep_case=outdoor_near", "hydra.sweeper.params.seed=0")
     assert "| outdoor_near | 1 |" in (sweep / "paper_tables.md").read_text()
     assert (sweep / "figure8.png").is_file()
+
+
+@pytest.mark.slow
+def test_env_sweep_through_the_submitit_launcher_shares_one_cache_between_parallel_jobs(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    # Two seeds of one environment run at once (submitit's local executor: one process a job), so both
+    # jobs simulate and prepare the same three sessions into the same cache at the same time.
+    sweep = run_env_sweep_smoke(
+        tmp_path,
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=15",
+        "hydra.sweeper.params.sweep_case=indoor_normal",
+        "hydra.sweeper.params.seed='0,1'",
+    )
+    assert "| indoor_normal | 2 |" in (sweep / "paper_tables.md").read_text()
+    assert all((sweep / job / "metrics.json").is_file() for job in ("0", "1"))
+    cache = tmp_path / "cache"
+    assert len(list(cache.glob("indoor_normal_seed*"))) == 3
+    assert len(list((cache / "prepared").iterdir())) == 3
+    assert not list(cache.rglob(".partial-*"))  # the job that lost a race to publish removed its copy
 
 
 def test_prepare_key_leaves_out_later_options_at_their_neutral_value_only(tmp_path):
