@@ -352,6 +352,10 @@ class FusionFrames(Dataset):
                     f"{lacking[0]}: no range-Doppler maps, expected them for doppler_frames {self.doppler_frames} "
                     "(fusion folders carry none: use a student without radar_doppler_frames)"
                 )
+        self.reseed(seed)
+
+    def reseed(self, seed: int) -> None:
+        """Restart the augmentation's random stream from ``seed``."""
         self.rng = np.random.default_rng(seed)
 
     def __len__(self) -> int:
@@ -429,6 +433,14 @@ def collate_detection(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return batch
 
 
+def _reseed_worker(worker_id: int) -> None:
+    """A loader process's own augmentation stream (a copied generator would repeat the others' draws): torch
+    gives each process a seed of its own, drawn from the training run's seeded generator."""
+    dataset = torch.utils.data.get_worker_info().dataset
+    if isinstance(dataset, FusionFrames):
+        dataset.reseed(torch.initial_seed())
+
+
 class FusionDataModule(L.LightningDataModule):
     """train / val / test: lists of `FusionSession` (whole sessions: a session is on one side only; val and
     test may be empty);
@@ -466,6 +478,13 @@ class FusionDataModule(L.LightningDataModule):
         self.test_set = FusionFrames(test, doppler_frames=doppler_frames) if test else None
         self.batch_size = int(batch_size)
         self.num_workers = int(num_workers)
+        self.seed = int(seed)
+
+    def setup(self, stage: str) -> None:
+        """Every fit starts the augmentation from ``seed``: two students trained on this datamodule one after
+        the other see the same flips and dropouts."""
+        if stage == "fit":
+            self.train_set.reseed(self.seed)
 
     @property
     def has_val(self) -> bool:
@@ -483,6 +502,7 @@ class FusionDataModule(L.LightningDataModule):
             drop_last=shuffle and len(data) > self.batch_size,  # no 1-image batch through BatchNorm
             num_workers=self.num_workers,
             collate_fn=collate_detection,
+            worker_init_fn=_reseed_worker if self.num_workers else None,
         )
 
     def train_dataloader(self) -> DataLoader:

@@ -15,7 +15,7 @@ YOLOX against RV-YOLOX (default), Faster R-CNN against the RCF-style detector (`
    the truth), and ``fusion_det.train_envs`` may name other environments for training and validation than
    ``envs`` for testing (e.g. daylight scenes taught by the camera, a dark one to test).
 4. Train every student of ``fusion_det.students`` (default yolox, rv_yolox) on the same frames with
-   the same trainer, optimiser, schedule, size and seed, and test each once on the test sessions
+   the same trainer, optimiser, schedule, size, seed and augmentation draws, and test each once on the test sessions
    (YOLOX-family students with the SimOTA loss, the Faster R-CNN family with torchvision's losses).
 5. ``fusion_det.figure``: ``detections.png`` in the run folder, test frames of the darkest group with every
    student's boxes (`radteach.eval.detection_figure`); ``python -m radteach.tasks.fusion_det RUN_DIR`` redraws

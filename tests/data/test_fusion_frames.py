@@ -127,6 +127,25 @@ def test_datamodule_batches_and_disjoint_sessions(prepared):
         FusionDataModule([fs], [val], [val])
 
 
+def test_every_fit_restarts_the_augmentation_and_loader_processes_draw_their_own(prepared):
+    session, points, targets, _ = prepared
+    fs = load_fusion_session(session, points, targets)
+    dm = FusionDataModule([fs], batch_size=1, seed=3, camera_dropout=0.5)
+
+    def blanked(items) -> list[bool]:
+        return [not item["image"].any() for item in items]
+
+    dm.setup("fit")
+    first = blanked(dm.train_set[n] for n in range(12))
+    dm.setup("fit")  # the next student's fit: the same flips and dropouts again
+    assert blanked(dm.train_set[n] for n in range(12)) == first and 0 < sum(first) < 12
+    # two loader processes: with copies of one generator both would blank the same positions of their halves
+    torch.manual_seed(0)
+    two = FusionDataModule([fs], batch_size=1, seed=3, camera_dropout=0.5, num_workers=2)
+    drawn = [not batch["image"].any() for batch in two.train_dataloader()]  # the processes take turns
+    assert drawn[0::2][:8] != drawn[1::2][:8]
+
+
 def test_camera_and_radar_dropout_blank_one_sensor_of_some_training_frames(prepared):
     session, points, targets, _ = prepared
     fs = load_fusion_session(session, points, targets)
