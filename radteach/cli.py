@@ -8,6 +8,7 @@ other exception is a bug and keeps its traceback. Task modules are imported only
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import warnings
 
@@ -46,6 +47,8 @@ def usage() -> str:
     return "\n".join(lines)
 
 
+RELAUNCHED_TASK = "RADTEACH_TASK"  # the running task's name, inherited by the processes it starts
+
 _PLAIN_FORMAT = warnings.formatwarning
 
 
@@ -65,11 +68,16 @@ def main(argv: list[str] | None = None) -> int:
 
         print(f"radteach {__version__}")
         return 0
+    if argv[0] not in TASKS and RELAUNCHED_TASK in os.environ and "LOCAL_RANK" in os.environ:
+        # Lightning starts each further DDP process as `python -m radteach.__main__ <overrides>`, without the
+        # task's name: it is the task of the process that started it.
+        argv.insert(0, os.environ[RELAUNCHED_TASK])
     name, rest = argv[0], argv[1:]
     if name not in TASKS:
         print(f"radteach: error: unknown task '{name}', expected one of {', '.join(TASKS)}", file=sys.stderr)
         return 2
     module_name, func_name = TASKS[name][0].split(":")
+    os.environ[RELAUNCHED_TASK] = name
     warnings.formatwarning = _format_warning  # type: ignore[assignment]
     try:
         func = getattr(importlib.import_module(module_name), func_name)

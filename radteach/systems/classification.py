@@ -168,7 +168,7 @@ class ClassificationSystem(L.LightningModule):
         preds = logits.argmax(dim=1)
         for metric in self.metrics[stage].values():
             metric.update(preds, batch["label"])
-        self.log(f"{stage}/loss", loss, prog_bar=stage == "val", batch_size=len(preds))
+        self.log(f"{stage}/loss", loss, prog_bar=stage == "val", batch_size=len(preds), sync_dist=True)
         if stage == "test" and "meta" in batch:
             for meta, p, y in zip(batch["meta"], preds.tolist(), batch["label"].tolist(), strict=True):
                 if "file" not in meta:  # windows of tracks (no file-level label) are not voted
@@ -185,9 +185,10 @@ class ClassificationSystem(L.LightningModule):
 
     def _log_epoch(self, stage: str) -> None:
         m = self.metrics[stage]
-        self.log(f"{stage}/acc", m["acc"].compute(), prog_bar=True)
+        # torchmetrics already gathers every DDP process's windows: the values agree, sync_dist only says so
+        self.log(f"{stage}/acc", m["acc"].compute(), prog_bar=True, sync_dist=True)
         for name, value in zip(self.class_names, m["f1"].compute(), strict=True):
-            self.log(f"{stage}/f1/{name}", value)
+            self.log(f"{stage}/f1/{name}", value, sync_dist=True)
         confusion = m["confusion"].compute()
         self.last_confusion = {stage: confusion.cpu().numpy()}
         experiment = getattr(self.logger, "experiment", None)
@@ -209,6 +210,14 @@ class ClassificationSystem(L.LightningModule):
 
     def on_test_epoch_end(self) -> None:
         self._log_epoch("test")
+        if self.trainer.world_size > 1:  # DDP: every process tested its own share of the windows
+            shares: list[Any] = [None] * self.trainer.world_size
+            torch.distributed.all_gather_object(shares, (dict(self._file_votes), self._file_label))
+            self._file_votes.clear()
+            for votes, labels in shares:
+                for file, v in votes.items():
+                    self._file_votes[file].extend(v)
+                self._file_label.update(labels)
         if self._file_votes:
             correct = [max(set(v), key=v.count) == self._file_label[f] for f, v in self._file_votes.items()]
             self.file_accuracy = sum(correct) / len(correct)

@@ -54,21 +54,12 @@ def coco_target(target: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
 
 
 class CocoMetrics:
-    """COCO box metrics overall and per group; kept on the CPU (pycocotools runs there)."""
+    """COCO box metrics overall and per group; kept on the CPU (pycocotools runs there). In a DDP run each
+    process holds its own frames until `compute`, which gathers every process's and scores them all."""
 
     def __init__(self, max_det: int = 100):
         self.max_det = int(max_det)
-        self.metrics: dict[str, MeanAveragePrecision] = {}
-
-    def _metric(self, group: str) -> MeanAveragePrecision:
-        if group not in self.metrics:
-            self.metrics[group] = MeanAveragePrecision(
-                box_format="xyxy",
-                iou_type="bbox",
-                backend="pycocotools",
-                max_detection_thresholds=[1, 10, self.max_det],
-            )
-        return self.metrics[group]
+        self.items: list[tuple[dict, dict, str | None]] = []
 
     def update(
         self,
@@ -79,23 +70,37 @@ class CocoMetrics:
         """preds: per image boxes, scores, labels; targets: per image boxes, labels, ignore; groups: per image."""
         p = [{k: v.detach().cpu() for k, v in d.items()} for d in preds]
         t = [coco_target(d) for d in targets]
-        self._metric("").update(p, t)
-        if groups is not None:
-            for g in sorted(set(groups)):
-                idx = [i for i, name in enumerate(groups) if name == g]
-                self._metric(str(g)).update([p[i] for i in idx], [t[i] for i in idx])
+        self.items += list(zip(p, t, groups if groups is not None else [None] * len(p), strict=True))
 
     def compute(self) -> dict[str, float]:
         """``AP``, ``AP50``, ... overall and ``<group>/AP``, ... per group (floats; −1: no such ground truth)."""
+        items = self.items
+        if torch.distributed.is_available() and torch.distributed.is_initialized():
+            shares: list[Any] = [None] * torch.distributed.get_world_size()
+            torch.distributed.all_gather_object(shares, items)
+            items = [item for share in shares for item in share]
+        by_group: dict[str, list[tuple[dict, dict]]] = {"": [(p, t) for p, t, _ in items]}
+        for p, t, group in items:
+            if group is not None:
+                by_group.setdefault(str(group), []).append((p, t))
         out: dict[str, float] = {}
-        for group, metric in self.metrics.items():
+        for group in ["", *sorted(g for g in by_group if g)]:
+            metric = MeanAveragePrecision(
+                box_format="xyxy",
+                iou_type="bbox",
+                backend="pycocotools",
+                max_detection_thresholds=[1, 10, self.max_det],
+                sync_on_compute=False,  # the frames are gathered above
+            )
+            pairs = by_group[group]
+            metric.update([p for p, _ in pairs], [t for _, t in pairs])
             values = metric.compute()
             prefix = f"{group}/" if group else ""
             out.update({prefix + name: float(values[key]) for key, name in COCO_NAMES.items()})
         return out
 
     def reset(self) -> None:
-        self.metrics = {}
+        self.items = []
 
 
 class FusionDetectionSystem(L.LightningModule):
@@ -164,7 +169,7 @@ class FusionDetectionSystem(L.LightningModule):
             return
         out = self.model(batch)
         losses = yolox_loss(out, batch["targets"], self.loss_settings)
-        self.log(f"{stage}/loss", losses["loss"], prog_bar=True, batch_size=len(batch["image"]))
+        self.log(f"{stage}/loss", losses["loss"], prog_bar=True, batch_size=len(batch["image"]), sync_dist=True)
         self.coco[stage].update(self.detections(batch, out), batch["targets"], groups)
 
     def _eval_end(self, stage: str) -> None:
@@ -172,7 +177,7 @@ class FusionDetectionSystem(L.LightningModule):
         self.coco[stage].reset()
         self.last_metrics[stage] = values
         for k, v in values.items():
-            self.log(f"{stage}/{k}", v, prog_bar=k == "AP50")
+            self.log(f"{stage}/{k}", v, prog_bar=k == "AP50", sync_dist=True)  # every process has the same values
 
     def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
         self._eval_step("val", batch)

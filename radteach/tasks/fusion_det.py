@@ -43,7 +43,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import config_dir, to_settings
 from radteach.tasks.common import simulated_sessions
-from radteach.tasks.train import best_checkpoint_metrics, run_folder, scheduler_from_config, seed_run
+from radteach.tasks.train import (
+    best_checkpoint_metrics,
+    callback_nodes,
+    run_folder,
+    scheduler_from_config,
+    seed_run,
+    test_loader,
+)
 
 if TYPE_CHECKING:
     from radteach.data.radar_proposals import RadarProposalSettings
@@ -233,9 +240,7 @@ def fit_and_test_detector(
     )
     run_dir = out / name
     callbacks = []
-    for c in (cfg.get("callbacks") or {}).values():
-        if c is None:
-            continue
+    for c in callback_nodes(cfg):
         if not datamodule.has_val and "monitor" in c:
             continue  # nothing to monitor without validation sessions
         extra = {"dirpath": str(run_dir / "checkpoints")} if "ModelCheckpoint" in c._target_ else {}
@@ -249,7 +254,8 @@ def fit_and_test_detector(
     seconds = time.perf_counter() - start
     checkpoint = next((c for c in callbacks if isinstance(c, L.pytorch.callbacks.ModelCheckpoint)), None)
     ckpt = checkpoint.best_model_path if checkpoint is not None and checkpoint.best_model_path else None
-    trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False, verbose=False)
+    loader = test_loader(trainer, datamodule)  # in a DDP run every test frame once
+    trainer.test(system, dataloaders=loader, ckpt_path=ckpt, weights_only=False, verbose=False)
     metrics = {f"test/{k}": v for k, v in system.last_metrics["test"].items()}
     metrics["train/seconds"] = seconds
     metrics["train/steps"] = float(trainer.global_step)

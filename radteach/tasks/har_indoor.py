@@ -25,6 +25,7 @@ metrics.json: ``test/camera_acc``, ``test/radar_acc``, ``test/radar_gt_acc``, ``
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -91,14 +92,26 @@ def _datamodule(cfg: DictConfig, train, val, test, classes):
     )
 
 
-def teacher_accuracy(prepared: list[Path]) -> float:
-    """The teacher's per-person-frame activity accuracy over ``prepared`` sessions (from their eval.json)."""
+def teacher_scores(prepared: list[Path], classes: Sequence[str]) -> dict[str, float]:
+    """The teacher's per-person-frame activity against the truth over ``prepared`` sessions (their eval.json):
+    ``camera/test/acc``, ``camera/test/f1/<class>`` and the confusion ``camera/test/confusion/<true>/<predicted>``."""
+    from sklearn.metrics import confusion_matrix, f1_score
+
     pred, true = [], []
     for p in prepared:
         ev = json.loads((p / "eval.json").read_text())["teacher"]
         pred += ev["act_pred"]
         true += ev["act_true"]
-    return float(np.mean(np.array(pred) == np.array(true))) if true else 0.0
+    if not true:
+        return {"camera/test/acc": 0.0}
+    labels = list(range(len(classes)))
+    f1 = f1_score(true, pred, labels=labels, average=None, zero_division=0)
+    confusion = confusion_matrix(true, pred, labels=labels)
+    scores = {"camera/test/acc": float(np.mean(np.array(pred) == np.array(true)))}
+    scores.update({f"camera/test/f1/{name}": float(f1[k]) for k, name in enumerate(classes)})
+    scores.update({f"camera/test/confusion/{classes[t]}/{classes[k]}": float(confusion[t, k])
+                   for t in labels for k in labels})  # fmt: skip
+    return scores
 
 
 def har_indoor(cfg: DictConfig) -> dict[str, float]:
@@ -169,7 +182,8 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         dm = _datamodule(cfg, pick(train_paths[:k], False), pick(val_paths, False), test, classes)
         curve = fit_and_test(cfg, dm, out, prefix=f"curve/{k}/")
         metrics[f"curve/{k}/test/acc"] = curve.get(f"curve/{k}/test/acc", 0.0)
-    camera = teacher_accuracy([prepared[i] for i in test_i])
+    metrics.update(teacher_scores([prepared[i] for i in test_i], classes))
+    camera = metrics["camera/test/acc"]
     radar = metrics.get("radar/test/acc", 0.0)
     metrics.update(
         {

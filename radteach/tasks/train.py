@@ -7,7 +7,10 @@ TensorBoard logs, the best checkpoint, ``metrics.json`` (flat keys such as ``tes
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -18,14 +21,31 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from radteach.config import run_hydra_task
+from radteach.errors import ConfigError
+
+_RANK_VARIABLES = ("RANK", "SLURM_PROCID", "NODE_RANK", "LOCAL_RANK")  # set by torchrun, SLURM and Lightning
+
+
+def further_process() -> str | None:
+    """A name for this process if it is a further one of a distributed (DDP) run, None for the first or only one.
+
+    Every process of a DDP run does the whole job, so that each joins every fit; only the first one's files count.
+    """
+    ranks = [int(os.environ.get(name, 0)) for name in _RANK_VARIABLES]
+    return "rank" + "-".join(map(str, ranks)) if any(ranks) else None
 
 
 def run_folder(cfg: DictConfig) -> Path:
+    """``out=`` or Hydra's output folder; for a further DDP process a private folder inside it (removed at the end),
+    so that it never overwrites what the first process writes."""
     if cfg.get("out"):
-        return Path(str(cfg.out))
-    from hydra.core.hydra_config import HydraConfig
+        folder = Path(str(cfg.out))
+    else:
+        from hydra.core.hydra_config import HydraConfig
 
-    return Path(HydraConfig.get().runtime.output_dir)
+        folder = Path(HydraConfig.get().runtime.output_dir)
+    worker = further_process()
+    return folder / f".{worker}" if worker else folder
 
 
 def _scalar(value: Any) -> float:
@@ -80,6 +100,12 @@ def scheduler_from_config(cfg: DictConfig, datamodule, trainer_cfg: dict):
     return instantiate(sched)
 
 
+def callback_nodes(cfg: DictConfig) -> list[DictConfig]:
+    """The callbacks to build: the entries of ``cfg.callbacks`` with a ``_target_``. An experiment's settings for a
+    callback that the chosen group does not have (``+debug=fast``'s none) are left out."""
+    return [c for c in (cfg.get("callbacks") or {}).values() if c is not None and "_target_" in c]
+
+
 def fit_and_test(cfg: DictConfig, datamodule, out: Path, prefix: str = "") -> dict[str, float]:
     """Train ``cfg.student`` on ``datamodule`` with the trainer, logger and callbacks of ``cfg``, then
     test the best checkpoint once if the datamodule has a test set. Metric keys get ``prefix``; the
@@ -93,7 +119,6 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: b
     import lightning as L
     from hydra.utils import get_class
 
-    from radteach.errors import ConfigError
     from radteach.systems.classification import ClassificationSystem
 
     if getattr(get_class(str(cfg.student._target_)), "task", "classification") == "detection":
@@ -120,11 +145,7 @@ def fit_system(cfg: DictConfig, datamodule, out: Path, prefix: str = "", test: b
     )
     run_dir = out / prefix.strip("/") if prefix else out
     ckpt_dir = {"dirpath": str(run_dir / "checkpoints")}
-    callbacks = [
-        instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {}))
-        for c in (cfg.get("callbacks") or {}).values()
-        if c is not None
-    ]
+    callbacks = [instantiate(c, **(ckpt_dir if "ModelCheckpoint" in c._target_ else {})) for c in callback_nodes(cfg)]
     logger = instantiate(cfg.logger, save_dir=str(run_dir)) if cfg.get("logger") else False
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=logger, default_root_dir=str(run_dir))
     trainer.fit(system, datamodule=datamodule)
@@ -144,16 +165,37 @@ def evaluate_on_test(
     trainer, system, datamodule, out: Path, prefix: str = "", ckpt: str | None = None
 ) -> dict[str, float]:
     """``system`` (or its checkpoint ``ckpt``) tested once on the datamodule's test set: the metrics (without
-    ``prefix``), and the confusion matrix in ``out/confusion_<prefix>test.png``."""
+    ``prefix``; ``test/confusion/<true>/<predicted>`` counts the windows), and the confusion matrix in
+    ``out/confusion_<prefix>test.png``."""
     from radteach.eval.figures import save_confusion
 
     datamodule.setup("test")
-    results = trainer.test(system, datamodule=datamodule, ckpt_path=ckpt, weights_only=False)[0]
+    results = trainer.test(system, dataloaders=test_loader(trainer, datamodule), ckpt_path=ckpt, weights_only=False)[0]
+    metrics = {k: _scalar(v) for k, v in results.items()}
     confusion = getattr(system, "last_confusion", {}).get("test")
     if confusion is not None:
         save_confusion(confusion, datamodule.class_names, out / f"confusion_{prefix.replace('/', '_')}test.png",
                        title=f"{type(system.model).__name__} on the test set")  # fmt: skip
-    return {k: _scalar(v) for k, v in results.items()}
+        names = datamodule.class_names
+        metrics.update({f"test/confusion/{names[t]}/{names[p]}": float(confusion[t, p])
+                        for t in range(len(names)) for p in range(len(names))})  # fmt: skip
+    return metrics
+
+
+def test_loader(trainer, datamodule):
+    """The datamodule's test loader; in a DDP run each process tests its own share of the windows, every window
+    exactly once (Lightning's own distributed sampler repeats some to even out the shares)."""
+    loader = datamodule.test_dataloader()
+    if trainer.world_size == 1:
+        return loader
+    from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
+    from torch.utils.data import DataLoader
+
+    share = UnrepeatedDistributedSampler(
+        loader.dataset, num_replicas=trainer.world_size, rank=trainer.global_rank, shuffle=False
+    )
+    return DataLoader(loader.dataset, loader.batch_size, sampler=share, num_workers=loader.num_workers,
+                      collate_fn=loader.collate_fn)  # fmt: skip
 
 
 def _student_and_hgb(system, datamodule, hgb, split: str):
@@ -186,7 +228,6 @@ def ensemble_with_hgb(system, datamodule, hgb, weight: float | None = None) -> d
 
 def refit_count(cfg: DictConfig) -> int:
     """``cfg.refit``: how many students to train again on all training files (0: none)."""
-    from radteach.errors import ConfigError
 
     value = cfg.get("refit") or 0
     if isinstance(value, bool):
@@ -201,7 +242,6 @@ def refit_config(cfg: DictConfig) -> DictConfig:
     the same epochs (the final averaged weights are tested)."""
     from omegaconf import open_dict
 
-    from radteach.errors import ConfigError
 
     if "val_fraction" not in cfg.data:
         raise ConfigError(f"refit is set but data ({cfg.data._target_}) has no val_fraction, expected a data "
@@ -289,13 +329,36 @@ def train(cfg: DictConfig) -> dict[str, float]:
     """
     from hydra.utils import get_method
 
+    check_distributed(cfg)
     out = run_folder(cfg)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     seed_run(cfg)
-    metrics = get_method(str(cfg.get("job") or "radteach.tasks.train.train_student"))(cfg)
+    job = get_method(str(cfg.get("job") or "radteach.tasks.train.train_student"))
+    if further_process():  # its tables and files would repeat the first process's
+        with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
+            metrics = job(cfg)
+        shutil.rmtree(out, ignore_errors=True)
+        return metrics
+    metrics = job(cfg)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True))
     return metrics
+
+
+def check_distributed(cfg: DictConfig) -> None:
+    """Refuse DDP inside a multirun that runs its jobs on this machine: Lightning starts each further DDP
+    process with the command line of the process it runs in, which would be the whole sweep again."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if "ddp" not in str(cfg.trainer.get("strategy") or "") or not HydraConfig.initialized():
+        return
+    hydra_cfg = HydraConfig.get()
+    if hydra_cfg.mode == RunMode.MULTIRUN and "SlurmLauncher" not in str(hydra_cfg.launcher.get("_target_")):
+        raise ConfigError(
+            f"trainer.strategy is {cfg.trainer.strategy} in a multirun on this machine, expected one job at a time "
+            "(no --multirun) or hydra/launcher=submitit_slurm with hydra.launcher.tasks_per_node = trainer.devices"
+        )
 
 
 def seed_run(cfg: DictConfig) -> None:

@@ -94,3 +94,27 @@ def test_ap50_by_hand_and_per_group_figures():
     for k in COCO_NAMES.values():
         assert groups[f"a/{k}"] == pytest.approx(radteach_metrics(IMAGES)[k]), k
         assert groups[f"b/{k}"] == pytest.approx(got[k]), k
+
+
+def _score_a_share(rank: int, init: str, shares: list, groups: list, results) -> None:
+    torch.distributed.init_process_group("gloo", init_method=init, rank=rank, world_size=2)
+    try:
+        results[rank] = radteach_metrics(shares[rank], groups[rank])
+    finally:
+        torch.distributed.destroy_process_group()
+
+
+def test_ddp_processes_score_the_frames_of_all_processes(tmp_path):
+    # Two processes hold other images and groups (group "b" only on the second): each must give every figure of
+    # all four images, as one process scoring them all does.
+    one = [([[10, 10, 50, 90]], [False], [([10, 10, 50, 90], 0.9), ([200, 0, 240, 60], 0.8)])]
+    shares, groups = [IMAGES[:2], IMAGES[2:] + one], [["a", "a"], ["a", "b"]]
+    with torch.multiprocessing.Manager() as manager:
+        results = manager.dict()
+        torch.multiprocessing.spawn(
+            _score_a_share, args=(f"file://{tmp_path / 'store'}", shares, groups, results), nprocs=2, join=True
+        )
+        first, second = results[0], results[1]
+    alone = radteach_metrics(IMAGES + one, groups=["a", "a", "a", "b"])
+    assert first == pytest.approx(alone) and second == pytest.approx(alone)
+    assert "b/AP" in first  # a group that one process never saw

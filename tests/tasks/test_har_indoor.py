@@ -17,6 +17,8 @@ KEYS = (
     "test/radar_acc",
     "test/radar_gt_acc",
     "test/similarity",
+    "camera/test/f1/walking",
+    "radar/test/f1/walking",
     "label/assoc_precision",
     "label/assoc_recall",
     "label/label_acc",
@@ -59,6 +61,11 @@ def test_har_indoor_runs_end_to_end_in_smoke_mode(tmp_path):
     for key in KEYS:
         assert key in metrics and 0.0 <= metrics[key] <= 1.0, key
     assert metrics["test/similarity"] == pytest.approx(1 - abs(metrics["test/camera_acc"] - metrics["test/radar_acc"]))
+    assert metrics["test/radar_minus_camera"] == pytest.approx(metrics["test/radar_acc"] - metrics["test/camera_acc"])
+    for who in ("camera", "radar", "radar_gt"):  # the confusion counts give the accuracy
+        counts = {k: v for k, v in metrics.items() if k.startswith(f"{who}/test/confusion/")}
+        right = sum(v for k, v in counts.items() if k.split("/")[3] == k.split("/")[4])
+        assert len(counts) == 16 and right / sum(counts.values()) == pytest.approx(metrics[f"{who}/test/acc"])
     saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert saved["sessions/train"] + saved["sessions/val"] + saved["sessions/test"] == 3
     assert (tmp_path / "run" / "confusion_radar_test.png").is_file()
