@@ -26,13 +26,18 @@ from radteach.errors import ConfigError
 _RANK_VARIABLES = ("RANK", "SLURM_PROCID", "NODE_RANK", "LOCAL_RANK")  # set by torchrun, SLURM and Lightning
 
 
-def further_process() -> str | None:
-    """A name for this process if it is a further one of a distributed (DDP) run, None for the first or only one.
+def uses_ddp(cfg: DictConfig) -> bool:
+    return "ddp" in str(cfg.get("trainer", {}).get("strategy") or "")
+
+
+def further_process(cfg: DictConfig) -> str | None:
+    """A name for this process if it is a further one of a DDP run, None for the first or only one (and for any
+    process of a run without DDP, e.g. one of several independent SLURM tasks).
 
     Every process of a DDP run does the whole job, so that each joins every fit; only the first one's files count.
     """
     ranks = [int(os.environ.get(name, 0)) for name in _RANK_VARIABLES]
-    return "rank" + "-".join(map(str, ranks)) if any(ranks) else None
+    return "rank" + "-".join(map(str, ranks)) if uses_ddp(cfg) and any(ranks) else None
 
 
 def run_folder(cfg: DictConfig) -> Path:
@@ -44,7 +49,7 @@ def run_folder(cfg: DictConfig) -> Path:
         from hydra.core.hydra_config import HydraConfig
 
         folder = Path(HydraConfig.get().runtime.output_dir)
-    worker = further_process()
+    worker = further_process(cfg)
     return folder / f".{worker}" if worker else folder
 
 
@@ -335,7 +340,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     seed_run(cfg)
     job = get_method(str(cfg.get("job") or "radteach.tasks.train.train_student"))
-    if further_process():  # its tables and files would repeat the first process's
+    if further_process(cfg):  # its tables and files would repeat the first process's
         with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
             metrics = job(cfg)
         shutil.rmtree(out, ignore_errors=True)
@@ -351,7 +356,7 @@ def check_distributed(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    if "ddp" not in str(cfg.trainer.get("strategy") or "") or not HydraConfig.initialized():
+    if not uses_ddp(cfg) or not HydraConfig.initialized():
         return
     hydra_cfg = HydraConfig.get()
     if hydra_cfg.mode == RunMode.MULTIRUN and "SlurmLauncher" not in str(hydra_cfg.launcher.get("_target_")):
