@@ -200,6 +200,10 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     evals = [json.loads((p / "eval.json").read_text()) for p in prepared]
     for name, prefix in (("labels", "label"), ("labels_paper", "label_paper")):
         metrics.update(summarise_label_counts([e[name] for e in evals if name in e], prefix))
+        offsets = [e[f"{name}_offset_s"] for e in evals if f"{name}_offset_s" in e]
+        if cfg.label.estimate_offset and offsets:  # the residual clock offsets found and removed, s
+            metrics[f"{prefix}/offset_s_mean"] = float(np.mean(offsets))
+            metrics[f"{prefix}/offset_s_max_abs"] = float(np.max(np.abs(offsets)))
     if any(k.startswith("curve/") for k in metrics):
         from radteach.eval.figures import save_learning_curve
 
@@ -219,6 +223,7 @@ def print_table(metrics: dict[str, float]) -> None:
         "label/assoc_recall",
         "label/label_acc",
         "label/coverage",
+        "label/offset_s_mean",
         "label_paper/assoc_precision",
         "label_paper/label_acc",
     ]

@@ -87,7 +87,7 @@ def label_session(cfg: DictConfig, progress: bool = True) -> dict[str, float]:
         "config": OmegaConf.to_container(cfg, resolve=True),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    metrics: dict[str, float] = {}
+    metrics: dict[str, float] = {"label/offset_s": float(labeled.offset_s)} if cfg.label.estimate_offset else {}
     if session.simulated:
         from radteach.eval.camera_truth import camera_truth
         from radteach.eval.label_truth import label_metrics, summarise_label_counts
@@ -106,10 +106,13 @@ def label_session(cfg: DictConfig, progress: bool = True) -> dict[str, float]:
             camera,
             camera_truth(session, gt),
         )
-        metrics = summarise_label_counts([counts])
+        metrics.update(summarise_label_counts([counts]))
+    if metrics:
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True))
     if progress:
         print(f"{summary['labeled_rows']} of {len(tf)} radar track frames labeled -> {out}")
+        if cfg.label.estimate_offset:
+            print(f"residual clock offset (camera - radar) {labeled.offset_s:+.3f} s, estimated and removed")
         for k, v in metrics.items():
             print(f"{k:28s} {v:.4f}")
     return {"labeled_rows": float(summary["labeled_rows"]), **metrics}

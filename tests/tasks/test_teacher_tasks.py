@@ -106,9 +106,16 @@ def test_label_task_writes_the_labeled_folder_and_refuses_to_overwrite(session, 
     ):
         assert (tmp_path / "lab" / name).is_file(), name
     summary = json.loads((tmp_path / "lab" / "summary.json").read_text())
-    assert summary["labeled_rows"] == result["labeled_rows"] <= summary["radar_track_frames"]
+    assert 0 < summary["labeled_rows"] == result["labeled_rows"] <= summary["radar_track_frames"]
+    assert (tmp_path / "lab" / "alignment.png").is_file()  # the longest association's alignment
+    assert "label/offset_s" not in result
     with pytest.raises(ConfigError, match="not empty"):
         label_session(cfg, progress=False)
+    # The simulated clocks agree once session.json's offsets are applied: the residual found is under a camera frame.
+    est = tmp_path / "est"
+    found = label_session(compose("label_session", [f"session={session}", f"out={est}", "label.estimate_offset=true"]),
+                          progress=False)["label/offset_s"]  # fmt: skip
+    assert abs(found) < 1 / 15 and json.loads((est / "metrics.json").read_text())["label/offset_s"] == found
 
 
 def test_all_scenes_teacher_builds_from_its_shipped_weights_and_its_recipe_composes(session):
