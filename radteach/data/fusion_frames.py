@@ -11,8 +11,8 @@ proposals.
 `load_fusion_folder` does the same for a folder of images with boxes and one radar point file per
 image (`radteach.io.fusion_folder`: real camera–radar detection data).
 
-Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept; radar points
-drawn, behind the camera, outside the image; radar clusters proposed as boxes, behind the camera, outside
+Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept, kept with no radar
+point to draw (an all-zero radar image); radar points drawn, behind the camera, outside the image; radar clusters proposed as boxes, behind the camera, outside
 the image; boxes clipped to the image and boxes dropped because nothing of them is inside it. Never a
 silent loss.
 
@@ -127,6 +127,7 @@ STAT_KEYS = (
     "camera_frames",
     "frames_without_radar",
     "frames",
+    "frames_without_points",
     "points_drawn",
     "points_behind",
     "points_outside",
@@ -164,6 +165,7 @@ class _Collector:
         clipped, ok = _clip_boxes(box, self.imager.width, self.imager.height)
         self.stats["boxes_clipped"] += int(np.count_nonzero(np.any(clipped != box, axis=1) & ok))
         self.stats["boxes_dropped"] += int(np.count_nonzero(~ok))
+        self.stats["frames_without_points"] += int(len(proj) == 0)  # kept: an empty radar image is what it saw
         self.stats["points_drawn"] += len(proj)
         self.stats["points_behind"] += proj.behind
         self.stats["points_outside"] += proj.outside

@@ -35,6 +35,15 @@ def test_yolo_folder_boxes_radar_pixels_and_counted_drops(tmp_path):
     assert fs.name == fs.group == "f"
 
 
+def test_an_empty_radar_frame_is_kept_with_a_blank_radar_image_and_counted(tmp_path):
+    root = make_folder(tmp_path / "f")
+    assert load_fusion_folder(read_fusion_folder(root)).stats["frames_without_points"] == 0
+    (root / "radar" / "a.csv").write_text("x,y,z,velocity,snr_db\n")  # the radar saw nothing in frame a
+    fs = load_fusion_folder(read_fusion_folder(root))
+    assert len(fs) == 2 and fs.stats["frames_without_points"] == 1 and fs.stats["frames_without_radar"] == 1
+    assert not FusionFrames([fs])[0]["radar_image"].any()
+
+
 def test_coco_folder_maps_categories_and_crowd_to_ignore(tmp_path):
     folder = read_fusion_folder(make_folder(tmp_path / "f", labels="coco"))
     assert folder.classes == ("person", "car")  # sorted by category id: 3, 5
