@@ -36,6 +36,25 @@ def test_a_point_lands_on_the_pixel_computed_by_hand():
     assert lit.min(axis=0).tolist() == [v - 2, u - 2] and lit.max(axis=0).tolist() == [v + 2, u + 2]
 
 
+def test_a_point_lands_on_the_hand_computed_pixel_through_a_session_calibration_file(tmp_path):
+    import json
+
+    from radteach.io.session import load_session
+    from radteach.sim.cache import cached_sessions
+    from radteach.sim.settings import EnvSettings, SimSettings
+
+    (path,) = cached_sessions(SimSettings(seed=9710, duration_s=1.0), EnvSettings(), [9710], tmp_path)
+    calib_file = path / "calibration.json"
+    calib = json.loads(calib_file.read_text())
+    assert (calib["camera"]["width"], calib["camera"]["height"]) == (320, 240)
+    calib["camera"].update(K=K, dist=[0.1, 0.0, 0.0, 0.0, 0.0])  # the hand example above, written as a user would
+    calib["radar_to_camera"] = {"R": R_AXES, "t": [0.1, 0.2, 0.0]}
+    calib_file.write_text(json.dumps(calib))
+    imager = RadarImager.from_calibration(load_session(path).calibration, RadarImageSettings(radius_px=0))
+    proj = imager.project(points_from_xyz([0.5], [4.0], [-0.3], 1.0, 20.0, 0, 0.0))
+    assert (proj.col.tolist(), proj.row.tolist()) == ([190], [146])
+
+
 def test_projection_matches_opencv_through_a_simulated_session_calibration():
     from radteach.sim.session_writer import make_calibration
     from radteach.sim.settings import SimSettings
