@@ -47,9 +47,10 @@ def test_configs_build_and_outputs_have_the_anchor_layout(name):
     assert out["centres"][0].tolist() == [4.0, 4.0] and out["centres"][-1].tolist() == [304.0, 240.0]
 
 
-def test_rv_yolox_gives_finite_gradients_to_both_branches():
+@pytest.mark.parametrize("name", ["rv_yolox", "rv_yolox_ms"])
+def test_rv_yolox_gives_finite_gradients_to_both_branches(name):
     torch.manual_seed(0)
-    model = YOLOX(num_classes=1, size="cpu", radar=True)
+    model = instantiate(OmegaConf.load(CONF / f"{name}.yaml"), num_classes=1)
     batch = {"image": torch.rand(2, 3, 64, 96), "radar_image": torch.rand(2, 3, 64, 96)}
     targets = [
         {"boxes": torch.tensor([[10.0, 8.0, 40.0, 60.0]]), "labels": torch.tensor([0])},

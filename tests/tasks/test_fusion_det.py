@@ -76,14 +76,14 @@ def test_the_checkpoint_tested_is_chosen_by_validation_ap(tmp_path):
     cfg = smoke(
         tmp_path,
         "fusion_det.sessions.val=1",
-        "fusion_det.students=[yolox]",
+        "fusion_det.students=[rv_yolox_ms]",  # (any student: the multi-scale one runs end to end here)
         "fusion_det.envs=[indoor_normal]",
         "callbacks=default",  # +debug=fast turns the callbacks off
         "callbacks.progress=null",
     )
     metrics = train(cfg)
     assert cfg.callbacks.checkpoint.monitor == "val/AP"
-    assert -1.0 <= metrics["yolox/val/best_AP"] <= 1.0 and metrics["yolox/val/best_epoch"] == 0.0
+    assert -1.0 <= metrics["rv_yolox_ms/val/best_AP"] <= 1.0 and metrics["rv_yolox_ms/val/best_epoch"] == 0.0
 
 
 def test_fusion_det_needs_train_and_test_sessions(tmp_path):
