@@ -1,6 +1,6 @@
 """`radteach bench detect`: frames/s of the fusion detectors at 320×240 on this machine.
 
-Per student of conf/student (default yolox, rv_yolox, rv_yolox_learned) at ``--size``: inference frames/s of one
+Per student of conf/student (default every detector: `DETECTORS`) at ``--size``: inference frames/s of one
 frame at a time (``--batch``), network plus decoding and NMS (`models.yolox.detect`, or the student's own
 ``detect``: faster_rcnn, rcf with 4 radar proposal boxes a frame), after warm-up frames; for rv_yolox also
 the seconds to draw the radar pseudo-image of a frame of ``--points`` points (`data.radar_image`;
@@ -19,6 +19,8 @@ import numpy as np
 import torch
 
 from radteach.bench import parse_args, write_json
+
+DETECTORS = ("yolox", "rv_yolox", "rv_yolox_ms", "rv_yolox_learned", "faster_rcnn", "rcf")  # conf/student detectors
 
 
 def _radar_draw_seconds(points: int, repeats: int = 50) -> float:
@@ -72,7 +74,7 @@ def main(argv: list[str]) -> int:
         prog="radteach bench detect", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(
-        "--students", nargs="+", default=["yolox", "rv_yolox", "rv_yolox_learned"], help="conf/student names"
+        "--students", nargs="+", default=list(DETECTORS), help=f"conf/student names (default: {' '.join(DETECTORS)})"
     )
     parser.add_argument("--size", default="cpu", help="student.size: cpu, nano, tiny, s, m, l, x (default cpu)")
     parser.add_argument("--frames", type=int, default=50, help="timed frames per student (default 50)")
