@@ -1,6 +1,7 @@
 """Markdown tables of a fusion detection run's metrics.json (`tasks.fusion_det`): the RV-YOLOX-table
 metrics per group and student, the AP50 comparison of a camera-only student and its fusion student per
-group beside the paper's figures (RCF's table is AP50: Faster R-CNN vs rcf), and issue 8's targets.
+group beside the paper's figures (RCF's table is AP50: Faster R-CNN vs rcf), issue 8's targets, and the two
+papers' own figures. `+exp=fusion_det` writes them into its run folder as ``fusion_tables.md``.
 
 ``python -m radteach.eval.detection_table RUN_DIR/metrics.json [camera fusion [camera fusion ...]]`` prints
 them (default ``yolox rv_yolox``; e.g. ``faster_rcnn rcf``, or all four of a run that trained them).
@@ -29,6 +30,23 @@ PAPER_AP50 = {
     "rcf": ("RCF paper: person AP50, Faster R-CNN VGG-16 → RCF (their data)", 0.6422, 0.9252),
 }
 """Per fusion student: (wording, camera-only AP50, fusion AP50) reported by its paper (other data and sizes)."""
+
+
+PAPERS = (
+    ("RV-YOLOX (waterways, YOLOX-X → RV-YOLOX-X)", "AP", 0.649, 0.734),
+    ("RV-YOLOX (waterways, YOLOX-X → RV-YOLOX-X)", "AP50", 0.872, 0.912),
+    ("RV-YOLOX (waterways, YOLOX-X → RV-YOLOX-X)", "AR100", 0.744, 0.793),
+    ("RCF (their data, Faster R-CNN VGG-16 → RCF)", "person AP50", 0.6422, 0.9252),
+    ("RCF (their data, Faster R-CNN VGG-16 → RCF)", "mAP (AP50)", 0.5695, 0.8786),
+)
+"""(paper, metric, camera-only, fusion) as the two detection papers report them: for orientation only."""
+
+
+def papers_table() -> str:
+    """The two detection papers' own figures (`PAPERS`; other data, sizes and training budgets)."""
+    lines = ["| paper | metric | camera-only | fusion | difference |", "|---|---|---|---|---|"]
+    lines += [f"| {paper} | {m} | {c:.3f} | {f:.3f} | {f - c:+.3f} |" for paper, m, c, f in PAPERS]
+    return "\n".join(lines)
 
 
 def groups_of(metrics: Mapping[str, float], student: str) -> list[str]:
@@ -97,6 +115,7 @@ def markdown(metrics: Mapping[str, float], students: Sequence[str]) -> str:
         for camera, fusion in zip(students[0::2], students[1::2], strict=True):
             parts += [f"### AP50: {camera} vs {fusion}", ap50_table(metrics, camera, fusion)]
             parts += [f"### targets (issue 8): {camera} vs {fusion}", target_table(metrics, camera, fusion)]
+    parts += ["### The papers' own figures (other data, sizes and training budgets)", papers_table()]
     return "\n\n".join(parts) + "\n"
 
 

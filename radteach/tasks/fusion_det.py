@@ -19,8 +19,8 @@ YOLOX against RV-YOLOX (default), Faster R-CNN against the RCF-style detector (`
    (YOLOX-family students with the SimOTA loss, the Faster R-CNN family with torchvision's losses).
 5. ``fusion_det.figure``: ``detections.png`` in the run folder, test frames of the darkest group with every
    student's boxes (`radteach.eval.detection_figure`); ``python -m radteach.tasks.fusion_det RUN_DIR`` redraws
-   it from the best checkpoints. ``python -m radteach.eval.detection_table RUN_DIR/metrics.json`` prints the
-   tables of experiments/fusion_tables.md.
+   it from the best checkpoints. ``fusion_tables.md`` in the run folder: the tables of
+   `radteach.eval.detection_table` (``python -m radteach.eval.detection_table RUN_DIR/metrics.json`` prints them).
 
 With ``fusion_det.folders`` (``{train: [DIR, ...], val: [...], test: [...]}``) steps 1–3 read real
 camera–radar detection data instead (`radteach.io.fusion_folder`: images, YOLO or COCO boxes, one radar
@@ -309,7 +309,20 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
             if other in metrics and metrics[key] >= 0 and metrics[other] >= 0:  # COCO's −1: not defined
                 metrics[f"delta/{key[len(a) + 1 :]}"] = metrics[other] - metrics[key]
     print_table(metrics, students, envs)
+    drawn = fd.get("figure") and datamodule.has_test
+    write_tables(metrics, students, out, figure=str(fd.figure.get("name") or "detections.png") if drawn else None)
     return metrics
+
+
+def write_tables(metrics: dict[str, float], students: list[str], out: Path, figure: str | None = None) -> None:
+    """``out/fusion_tables.md``: the run's tables (`eval.detection_table.markdown`) and its figure."""
+    from radteach.eval.detection_table import markdown
+
+    text = f"# Fusion detection run {out}\n\nCOCO box metrics on the test sessions (n/a: no such ground truth).\n\n"
+    text += markdown(metrics, students)
+    if figure:
+        text += f"\n![test frames of the darkest scene with every student's boxes]({figure})\n"
+    (out / "fusion_tables.md").write_text(text)
 
 
 def save_figure(systems: dict[str, Any], test_set, out: Path, figure: DictConfig) -> None:

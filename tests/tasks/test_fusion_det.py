@@ -61,6 +61,10 @@ def test_fusion_det_runs_end_to_end_in_smoke_mode(tmp_path):
         assert metrics["delta/test/AP50"] == pytest.approx(metrics["rv_yolox/test/AP50"] - metrics["yolox/test/AP50"])
     saved = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert saved == pytest.approx(metrics)
+    tables = (tmp_path / "run" / "fusion_tables.md").read_text()
+    assert "### indoor_lowlight" in tables and "### targets (issue 8): yolox vs rv_yolox" in tables
+    assert "| RV-YOLOX (waterways, YOLOX-X → RV-YOLOX-X) | AP | 0.649 | 0.734 | +0.085 |" in tables
+    assert "(detections.png)" in tables and (tmp_path / "run" / "detections.png").is_file()
 
 
 def test_empty_scenes_join_the_training_split_without_boxes(tmp_path):
