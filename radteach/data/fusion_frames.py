@@ -12,9 +12,9 @@ proposals.
 image (`radteach.io.fusion_folder`: real camera–radar detection data).
 
 Counts (`FusionSession.stats`): camera frames read, dropped without a radar frame, kept, kept with no radar
-point to draw (an all-zero radar image); radar points drawn, behind the camera, outside the image; radar clusters proposed as boxes, behind the camera, outside
-the image; boxes clipped to the image and boxes dropped because nothing of them is inside it. Never a
-silent loss.
+point to draw (an all-zero radar image); radar points drawn, behind the camera, outside the image; radar
+clusters proposed as boxes, behind the camera, outside the image; boxes clipped to the image and boxes
+dropped because nothing of them is inside it. Never a silent loss.
 
 Items (`FusionFrames`): ``image`` float32 [3, H, W] RGB in [0, 1], ``radar_image`` float32 [3, H, W],
 ``radar_points`` float32 [p, 5] (x, y, z, velocity, snr_db of the drawn points, far first) and
