@@ -125,8 +125,12 @@ def run_env_sweep_smoke(tmp_path, *overrides: str):
 
 @pytest.mark.slow
 def test_env_sweep_multirun_smoke_writes_the_table(tmp_path):
-    sweep = run_env_sweep_smoke(tmp_path, "hydra.sweeper.params.sweep_case=outdoor_near", "hydra.sweeper.params.seed=0")
-    assert "| outdoor_near | 1 |" in (sweep / "paper_tables.md").read_text()
+    sweep = run_env_sweep_smoke(
+        tmp_path, "hydra.sweeper.params.sweep_case='outdoor_near,cross_env'", "hydra.sweeper.params.seed=0"
+    )
+    table = (sweep / "paper_tables.md").read_text()
+    assert "| outdoor_near | 1 |" in table
+    assert "| indoor_lowlight, trained on indoor_normal + outdoor_near + outdoor_far | 1 |" in table
     assert (sweep / "figure8.png").is_file()
 
 
