@@ -26,22 +26,35 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from radteach.config import config_dir
+from radteach.config import config_dir, to_settings
+from radteach.errors import ConfigError
 from radteach.tasks.common import simulated_sessions
 from radteach.tasks.train import fit_and_test, run_folder
+
+
+@dataclass
+class SessionSettings:
+    """``sessions`` of conf/exp/har_indoor.yaml: how many sessions, their first seed, the split, where to train."""
+
+    count: int = 40
+    first_seed: int = 0
+    split: list[float] = field(default_factory=lambda: [0.6, 0.2, 0.2])
+    train_env: Any = None  # null, an environment name or a list of names (`train_envs`)
 
 
 def split_sessions(n: int, fractions: list[float], seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Indices of the train / val / test sessions: a seeded shuffle cut by ``fractions``, each part ≥ 1."""
     if n < 3:
-        from radteach.errors import ConfigError
-
         raise ConfigError(f"sessions.count is {n}, expected at least 3 (train, validation and test sessions)")
+    if len(fractions) != 3 or min(fractions) < 0 or abs(sum(fractions) - 1) > 1e-6:
+        raise ConfigError(f"sessions.split is {list(fractions)}, expected 3 fractions (train, val, test) summing to 1")
     order = np.random.default_rng(seed).permutation(n)
     n_val = max(1, int(round(fractions[1] * n)))
     n_test = max(1, int(round(fractions[2] * n)))
@@ -55,8 +68,6 @@ def train_envs(value: object) -> list[str]:
         return []
     names = [value] if isinstance(value, str) else list(value)
     if not names or not all(isinstance(n, str) and n for n in names):
-        from radteach.errors import ConfigError
-
         raise ConfigError(f"sessions.train_env is {value!r}, expected null, an environment name or a list of names")
     return names
 
@@ -122,17 +133,15 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
     from radteach.eval.label_truth import summarise_label_counts
     from radteach.tasks.prepare_sessions import prepare_sessions
 
-    s = cfg.sessions
-    train_i, val_i, test_i = split_sessions(int(s.count), list(s.split), int(cfg.seed))
-    fit_envs = train_envs(s.get("train_env"))
+    s = to_settings(SessionSettings, cfg.sessions, "sessions")
+    train_i, val_i, test_i = split_sessions(s.count, s.split, int(cfg.seed))
+    fit_envs = train_envs(s.train_env)
     n_train = len(train_i) * max(1, len(fit_envs))
     curve_sizes = sorted({int(k) for k in cfg.get("learning_curve") or []})
     if curve_sizes and not 1 <= curve_sizes[0] <= curve_sizes[-1] <= n_train:
-        from radteach.errors import ConfigError
-
         raise ConfigError(f"learning_curve is {curve_sizes}, expected sizes in 1 .. {n_train} (the training sessions)")
     out = run_folder(cfg)
-    seeds = [int(s.first_seed) + k for k in range(int(s.count))]
+    seeds = [s.first_seed + k for k in range(s.count)]
     paths = simulated_sessions(cfg, seeds)
     if fit_envs:  # labels from other environments' sessions (the camera cannot label in the dark)
         fit_seeds = [seeds[i] for i in sorted([*train_i, *val_i])]

@@ -91,6 +91,21 @@ def test_train_env_is_a_name_or_a_list_of_names():
         train_envs([])
 
 
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("sessions.count=abc", "sessions.count: Value 'abc' of type 'str' could not be converted to Integer"),
+        ("sessions.split=[0.5,0.5]", r"sessions.split is \[0.5, 0.5\], expected 3 fractions"),
+        ("sessions.split=[0.6,0.3,0.2]", "summing to 1"),
+        ("+sessions.colour=3", "sessions.colour: Key 'colour' not in 'SessionSettings'"),
+    ],
+)
+def test_bad_session_settings_are_refused_before_any_work(tmp_path, override, message):
+    with pytest.raises(ConfigError, match=message):
+        train(smoke(tmp_path, override))
+    assert not (tmp_path / "cache").exists()
+
+
 def test_learning_curve_larger_than_the_training_sessions_is_refused_before_any_work(tmp_path):
     with pytest.raises(ConfigError, match=r"learning_curve is \[1, 9\], expected sizes in 1 .. 6"):
         train(smoke(tmp_path, "sessions.count=10", "learning_curve=[1,9]"))
