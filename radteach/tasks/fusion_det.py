@@ -139,6 +139,7 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
     from radteach.eval.camera_truth import camera_truth
     from radteach.io.session import load_ground_truth, load_session
     from radteach.radar.frame_points import FramePoints
+    from radteach.radar.pipeline import RadarSettings
     from radteach.tasks.common import build_teacher
     from radteach.tasks.prepare_points import prepare_points
 
@@ -156,6 +157,7 @@ def _load_sessions(cfg: DictConfig, splits: tuple[str, ...] = SPLITS) -> tuple[d
     settings = to_settings(RadarImageSettings, fd.radar_image, "fusion_det.radar_image")
     proposals = proposal_settings(cfg)
     radar_cfg = OmegaConf.to_container(cfg.radar, resolve=True)
+    to_settings(RadarSettings, radar_cfg, "radar")  # a wrong radar setting fails now, not after the simulation
     cache = Path(str(cfg.cache_dir)).expanduser()
     out: dict[str, list] = {s: [] for s in SPLITS}
     for env_name in dict.fromkeys([*fit_envs, *test_envs]):

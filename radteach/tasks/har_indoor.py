@@ -131,7 +131,7 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
 
     from radteach.camera.types import CameraTracks
     from radteach.eval.label_truth import summarise_label_counts
-    from radteach.tasks.prepare_sessions import prepare_sessions
+    from radteach.tasks.prepare_sessions import check_settings, prepare_sessions
 
     s = to_settings(SessionSettings, cfg.sessions, "sessions")
     train_i, val_i, test_i = split_sessions(s.count, s.split, int(cfg.seed))
@@ -142,6 +142,10 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         raise ConfigError(f"learning_curve is {curve_sizes}, expected sizes in 1 .. {n_train} (the training sessions)")
     out = run_folder(cfg)
     seeds = [s.first_seed + k for k in range(s.count)]
+    job_cfg = OmegaConf.to_container(cfg, resolve=True)
+    prep_cfg = {k: job_cfg[k] for k in ("radar", "teacher", "label")}
+    prep_cfg["threads_per_worker"] = job_cfg.get("threads_per_worker", 1)
+    check_settings(prep_cfg)  # a wrong radar, teacher or label setting fails now, not after the simulation
     paths = simulated_sessions(cfg, seeds)
     if fit_envs:  # labels from other environments' sessions (the camera cannot label in the dark)
         fit_seeds = [seeds[i] for i in sorted([*train_i, *val_i])]
@@ -153,9 +157,6 @@ def har_indoor(cfg: DictConfig) -> dict[str, float]:
         val_paths = [by_seed[seeds[i]] for by_seed in by_env for i in val_i]
     else:
         train_paths, val_paths = [paths[i] for i in train_i], [paths[i] for i in val_i]
-    job_cfg = OmegaConf.to_container(cfg, resolve=True)
-    prep_cfg = {k: job_cfg[k] for k in ("radar", "teacher", "label")}
-    prep_cfg["threads_per_worker"] = job_cfg.get("threads_per_worker", 1)
     unique = list(dict.fromkeys([*paths, *train_paths, *val_paths]))
     with Progress() as bar:
         task = bar.add_task("DSP + teacher + labeler", total=len(unique))

@@ -175,6 +175,21 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     return out_path
 
 
+def check_settings(cfg: dict) -> None:
+    """Build ``cfg``'s radar, label and teacher settings (the teacher's weights included) once, so that a wrong
+    value is a `ConfigError` before any session is simulated or prepared."""
+    from omegaconf import OmegaConf
+
+    from radteach.config import to_settings
+    from radteach.label.labeler import LabelSettings
+    from radteach.radar.pipeline import RadarSettings
+    from radteach.tasks.common import build_teacher
+
+    to_settings(RadarSettings, cfg["radar"], "radar")
+    to_settings(LabelSettings, cfg["label"], "label")
+    build_teacher(OmegaConf.create(cfg["teacher"]))
+
+
 def prepared_folder(cache_dir: Path, session: Path, cfg: dict) -> Path:
     """``session``'s prepared folder for ``cfg`` (its ``radar``, ``teacher``, ``label``) in ``cache_dir``."""
     return Path(cache_dir) / f"{Path(session).name}_{prepare_key(Path(session), cfg)}"

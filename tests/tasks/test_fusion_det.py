@@ -90,6 +90,12 @@ def test_the_checkpoint_tested_is_chosen_by_validation_ap(tmp_path):
     assert -1.0 <= metrics["rv_yolox_ms/val/best_AP"] <= 1.0 and metrics["rv_yolox_ms/val/best_epoch"] == 0.0
 
 
+def test_a_wrong_radar_setting_is_refused_before_any_simulation(tmp_path):
+    with pytest.raises(ConfigError, match="radar.cfar.pfa: Value 'abc'"):
+        train(smoke(tmp_path, "radar.cfar.pfa=abc"))
+    assert not (tmp_path / "cache").exists()
+
+
 def test_fusion_det_needs_train_and_test_sessions(tmp_path):
     with pytest.raises(ConfigError, match="fusion_det.sessions"):
         train(smoke(tmp_path, "fusion_det.sessions.test=0"))

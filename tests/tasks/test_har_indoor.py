@@ -98,9 +98,12 @@ def test_train_env_is_a_name_or_a_list_of_names():
         ("sessions.split=[0.5,0.5]", r"sessions.split is \[0.5, 0.5\], expected 3 fractions"),
         ("sessions.split=[0.6,0.3,0.2]", "summing to 1"),
         ("+sessions.colour=3", "sessions.colour: Key 'colour' not in 'SessionSettings'"),
+        ("label.assign=greedy", r"label.assign is 'greedy', expected one of \['hungarian', 'paper'\]"),
+        ("radar.cfar.pfa=abc", "radar.cfar.pfa: Value 'abc' of type 'str' could not be converted to Float"),
+        ("teacher.tracker.process_noise=x", "teacher.tracker.process_noise: Value 'x'"),
     ],
 )
-def test_bad_session_settings_are_refused_before_any_work(tmp_path, override, message):
+def test_bad_settings_are_refused_before_any_simulation(tmp_path, override, message):
     with pytest.raises(ConfigError, match=message):
         train(smoke(tmp_path, override))
     assert not (tmp_path / "cache").exists()
