@@ -351,12 +351,22 @@ def train(cfg: DictConfig) -> dict[str, float]:
 
 
 def check_distributed(cfg: DictConfig) -> None:
-    """Refuse DDP inside a multirun that runs its jobs on this machine: Lightning starts each further DDP
-    process with the command line of the process it runs in, which would be the whole sweep again."""
+    """Refuse DDP where it cannot run: synchronised BatchNorm without a GPU, and a multirun that runs its jobs on
+    this machine (Lightning starts each further DDP process with the command line of the process it runs in,
+    which would be the whole sweep again)."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    if not uses_ddp(cfg) or not HydraConfig.initialized():
+    if not uses_ddp(cfg):
+        return
+    accelerator = str(cfg.trainer.get("accelerator") or "auto")
+    on_cpu = accelerator == "cpu" or (accelerator == "auto" and not torch.cuda.is_available())
+    if cfg.trainer.get("sync_batchnorm") and on_cpu:
+        raise ConfigError(
+            "trainer.sync_batchnorm is true on CPUs, expected false there (synchronised BatchNorm needs GPUs): "
+            "add trainer.sync_batchnorm=false"
+        )
+    if not HydraConfig.initialized():
         return
     hydra_cfg = HydraConfig.get()
     if hydra_cfg.mode == RunMode.MULTIRUN and "SlurmLauncher" not in str(hydra_cfg.launcher.get("_target_")):

@@ -70,3 +70,10 @@ def test_fusion_det_trains_both_detectors_in_two_ddp_processes(tmp_path):
     for student in ("yolox", "rv_yolox"):
         assert -1.0 <= metrics[f"{student}/test/AP50"] <= 1.0
     assert not list((tmp_path / "run").glob(".rank*"))
+
+
+def test_ddp_on_cpus_with_synchronised_batchnorm_is_refused_before_any_work(tmp_path):
+    done = run(*SMOKE, "trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2", f"cache_dir={tmp_path / 'c'}",
+               f"out={tmp_path / 'run'}")  # fmt: skip
+    assert done.returncode == 2 and "radteach: error: trainer.sync_batchnorm is true on CPUs" in done.stderr
+    assert not (tmp_path / "c").exists()
