@@ -46,10 +46,10 @@ from radteach.tasks.common import simulated_sessions
 from radteach.tasks.train import (
     best_checkpoint_metrics,
     callback_nodes,
+    loader_for_test,
     run_folder,
     scheduler_from_config,
     seed_run,
-    test_loader,
 )
 
 if TYPE_CHECKING:
@@ -256,7 +256,7 @@ def fit_and_test_detector(
     seconds = time.perf_counter() - start
     checkpoint = next((c for c in callbacks if isinstance(c, L.pytorch.callbacks.ModelCheckpoint)), None)
     ckpt = checkpoint.best_model_path if checkpoint is not None and checkpoint.best_model_path else None
-    loader = test_loader(trainer, datamodule)  # in a DDP run every test frame once
+    loader = loader_for_test(trainer, datamodule)  # in a DDP run every test frame once
     trainer.test(system, dataloaders=loader, ckpt_path=ckpt, weights_only=False, verbose=False)
     metrics = {f"test/{k}": v for k, v in system.last_metrics["test"].items()}
     metrics["train/seconds"] = seconds

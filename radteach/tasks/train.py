@@ -175,7 +175,8 @@ def evaluate_on_test(
     from radteach.eval.figures import save_confusion
 
     datamodule.setup("test")
-    results = trainer.test(system, dataloaders=test_loader(trainer, datamodule), ckpt_path=ckpt, weights_only=False)[0]
+    loader = loader_for_test(trainer, datamodule)
+    results = trainer.test(system, dataloaders=loader, ckpt_path=ckpt, weights_only=False)[0]
     metrics = {k: _scalar(v) for k, v in results.items()}
     confusion = getattr(system, "last_confusion", {}).get("test")
     if confusion is not None:
@@ -187,7 +188,7 @@ def evaluate_on_test(
     return metrics
 
 
-def test_loader(trainer, datamodule):
+def loader_for_test(trainer, datamodule):
     """The datamodule's test loader; in a DDP run each process tests its own share of the windows, every window
     exactly once (Lightning's own distributed sampler repeats some to even out the shares)."""
     loader = datamodule.test_dataloader()
@@ -233,7 +234,6 @@ def ensemble_with_hgb(system, datamodule, hgb, weight: float | None = None) -> d
 
 def refit_count(cfg: DictConfig) -> int:
     """``cfg.refit``: how many students to train again on all training files (0: none)."""
-
     value = cfg.get("refit") or 0
     if isinstance(value, bool):
         return int(value)
@@ -246,7 +246,6 @@ def refit_config(cfg: DictConfig) -> DictConfig:
     """``cfg`` for training again on all training files: no validation split, no callback watching it,
     the same epochs (the final averaged weights are tested)."""
     from omegaconf import open_dict
-
 
     if "val_fraction" not in cfg.data:
         raise ConfigError(f"refit is set but data ({cfg.data._target_}) has no val_fraction, expected a data "
