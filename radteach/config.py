@@ -79,7 +79,8 @@ def run_hydra_task(config_name: str, task: Callable[[DictConfig], object], argv:
             raise SystemExit(2) from None
 
     saved = sys.argv
-    sys.argv = [f"radteach {config_name}", *argv]
+    # The program stays argv[0]: Lightning starts further DDP processes with it (`radteach`, or python -m radteach)
+    sys.argv = [saved[0], *argv]
     try:
         hydra.main(config_path=str(config_dir()), config_name=config_name, version_base="1.3")(wrapped)()
     finally:

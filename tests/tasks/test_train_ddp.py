@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -14,9 +15,10 @@ SMOKE = ["+exp=har_indoor", "+debug=fast", "sessions.count=3", "sim.duration_s=4
 DDP = ["trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2", "trainer.sync_batchnorm=false"]
 
 
-def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "radteach", "train", *args], capture_output=True, text=True,
-                          timeout=900)  # fmt: skip
+def run(*args: str, script: bool = False) -> subprocess.CompletedProcess:
+    """`python -m radteach train ARGS`, or the installed `radteach` script (Lightning restarts each the same way)."""
+    program = [str(Path(sys.executable).with_name("radteach"))] if script else [sys.executable, "-m", "radteach"]
+    return subprocess.run([*program, "train", *args], capture_output=True, text=True, timeout=900)
 
 
 def windows_per_class(metrics: dict[str, float], student: str) -> dict[str, float]:
@@ -59,12 +61,12 @@ def test_ddp_inside_a_local_multirun_is_refused_before_any_work(tmp_path):
 
 
 @pytest.mark.slow
-def test_fusion_det_trains_both_detectors_in_two_ddp_processes(tmp_path):
+def test_fusion_det_trains_both_detectors_in_two_ddp_processes_started_by_the_installed_script(tmp_path):
     done = run("+exp=fusion_det", "+debug=fast", "fusion_det.envs=[indoor_normal]", "fusion_det.sessions.train=1",
                "fusion_det.sessions.val=1", "fusion_det.sessions.test=1", "fusion_det.sessions.first_seed=9800",
                "fusion_det.frame_stride=4", "fusion_det.batch_size=2", "sim.duration_s=2", "sim.num_people=1",
                "trainer.limit_train_batches=2", "trainer.limit_test_batches=null", "logger=csv", "workers=1", *DDP,
-               f"cache_dir={tmp_path / 'cache'}", f"out={tmp_path / 'run'}")  # fmt: skip
+               f"cache_dir={tmp_path / 'cache'}", f"out={tmp_path / 'run'}", script=True)  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     for student in ("yolox", "rv_yolox"):
