@@ -50,7 +50,11 @@ def _simulate_one(sim: SimSettings, env: EnvSettings, final: str) -> str:
     scratch = partial_path(final_path)
     if scratch.exists():
         shutil.rmtree(scratch)
-    simulate_session(sim, env, scratch / final_path.name)
+    try:
+        simulate_session(sim, env, scratch / final_path.name)
+    except BaseException:  # nothing half-written stays behind (a full disk, Ctrl-C, a bug)
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
     try:
         (scratch / final_path.name).rename(final_path)
     except OSError:  # another process finished the same session first

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from radteach.cache_key import settings_key
-from radteach.tasks.session_cache import compute_missing, new_partial, publish
+from radteach.tasks.session_cache import compute_missing, writing
 
 VERSION = 1
 
@@ -32,14 +32,13 @@ def prepare_points_one(session_path: str, job: dict, out_path: str) -> str:
     from radteach.radar.pipeline import RadarSettings
 
     out = Path(out_path)
-    partial = new_partial(out)
-    session = load_session(session_path)
-    settings = to_settings(RadarSettings, job["radar"], "radar")
-    points = capture_points(
-        session.radar_cfg, session.radar_frames(), session.radar_times, settings, keep_rd=bool(job["keep_rd"])
-    )
-    points.save(partial / "frame_points.npz")
-    publish(partial, out)
+    with writing(out) as partial:
+        session = load_session(session_path)
+        settings = to_settings(RadarSettings, job["radar"], "radar")
+        points = capture_points(
+            session.radar_cfg, session.radar_frames(), session.radar_times, settings, keep_rd=bool(job["keep_rd"])
+        )
+        points.save(partial / "frame_points.npz")
     return out_path
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from radteach.cache_key import settings_key
-from radteach.tasks.session_cache import compute_missing, new_partial, publish
+from radteach.tasks.session_cache import compute_missing, writing
 
 _TEACHERS: dict[str, Any] = {}  # per worker process: the teacher built once per config
 
@@ -129,49 +129,48 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     torch.set_num_threads(int(cfg.get("threads_per_worker") or 1))
     cv2.setNumThreads(1)
     out = Path(out_path)
-    partial = new_partial(out)
-    session = load_session(session_path)
+    with writing(out) as partial:
+        session = load_session(session_path)
 
-    tf = track_frames(
-        session.radar_cfg,
-        session.radar_frames(),
-        session.radar_times,
-        session.calibration,
-        to_settings(RadarSettings, cfg["radar"], "radar"),
-    )
-    tf.save(partial / "track_frames.npz")
+        tf = track_frames(
+            session.radar_cfg,
+            session.radar_frames(),
+            session.radar_times,
+            session.calibration,
+            to_settings(RadarSettings, cfg["radar"], "radar"),
+        )
+        tf.save(partial / "track_frames.npz")
 
-    key = json.dumps(cfg["teacher"], sort_keys=True)
-    if key not in _TEACHERS:
-        _TEACHERS[key] = build_teacher(OmegaConf.create(cfg["teacher"]))
-    teacher = _TEACHERS[key]
-    gt = load_ground_truth(session) if session.simulated else None
-    truth = camera_truth(session, gt) if gt is not None else None
-    if truth is not None:
-        teacher_result, tracks = evaluate_session(teacher, session, truth)
-    else:
-        teacher_result, tracks = None, teacher.run(session)
-    tracks.save(partial / "camera_tracks.npz")
+        key = json.dumps(cfg["teacher"], sort_keys=True)
+        if key not in _TEACHERS:
+            _TEACHERS[key] = build_teacher(OmegaConf.create(cfg["teacher"]))
+        teacher = _TEACHERS[key]
+        gt = load_ground_truth(session) if session.simulated else None
+        truth = camera_truth(session, gt) if gt is not None else None
+        if truth is not None:
+            teacher_result, tracks = evaluate_session(teacher, session, truth)
+        else:
+            teacher_result, tracks = None, teacher.run(session)
+        tracks.save(partial / "camera_tracks.npz")
 
-    settings = to_settings(LabelSettings, cfg["label"], "label")
-    evaluation: dict[str, Any] = {"session": session.name}
-    for name, assign in (("labels", settings.assign), ("labels_paper", "paper")):
-        rows, offset_s = label_track_frames(tf, tracks, dataclasses.replace(settings, assign=assign), session.name)
-        if offset_s is not None:
-            evaluation[f"{name}_offset_s"] = offset_s
-        np.savez_compressed(partial / f"{name}.npz", **rows)
+        settings = to_settings(LabelSettings, cfg["label"], "label")
+        evaluation: dict[str, Any] = {"session": session.name}
+        for name, assign in (("labels", settings.assign), ("labels_paper", "paper")):
+            rows, offset_s = label_track_frames(tf, tracks, dataclasses.replace(settings, assign=assign), session.name)
+            if offset_s is not None:
+                evaluation[f"{name}_offset_s"] = offset_s
+            np.savez_compressed(partial / f"{name}.npz", **rows)
+            if gt is not None:
+                evaluation[name] = measure_labels(session, gt, truth, tf, rows, tracks)
         if gt is not None:
-            evaluation[name] = measure_labels(session, gt, truth, tf, rows, tracks)
-    if gt is not None:
-        person, activity = radar_rows_truth(tf.t, np.column_stack([tf.x, tf.y]), gt)
-        np.savez_compressed(partial / "truth.npz", person=person, activity=activity)
-        evaluation["teacher"] = {
-            "act_pred": teacher_result.act_pred,
-            "act_true": teacher_result.act_true,
-            "person_frames": teacher_result.truth_people_frames,
-        }
-    (partial / "eval.json").write_text(json.dumps(evaluation))
-    publish(partial, out)
+            person, activity = radar_rows_truth(tf.t, np.column_stack([tf.x, tf.y]), gt)
+            np.savez_compressed(partial / "truth.npz", person=person, activity=activity)
+            evaluation["teacher"] = {
+                "act_pred": teacher_result.act_pred,
+                "act_true": teacher_result.act_true,
+                "person_frames": teacher_result.truth_people_frames,
+            }
+        (partial / "eval.json").write_text(json.dumps(evaluation))
     return out_path
 
 

@@ -7,25 +7,28 @@ interrupted run leaves no half-written result; a folder counts as done when its 
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from radteach.cache_key import partial_path
 
 
-def new_partial(out: Path) -> Path:
-    """An empty private folder beside ``out`` to write the result into (see `publish`)."""
+@contextmanager
+def writing(out: Path) -> Iterator[Path]:
+    """An empty private folder beside ``out`` to write the result into. When the block ends it is renamed to
+    ``out`` (or dropped if another process published ``out`` meanwhile); if the block fails it is removed."""
     partial = partial_path(out)
     if partial.exists():
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
-    return partial
-
-
-def publish(partial: Path, out: Path) -> None:
-    """Rename the finished ``partial`` to ``out`` (dropped if another process published it meanwhile)."""
+    try:
+        yield partial
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
     try:
         partial.rename(out)
     except OSError:

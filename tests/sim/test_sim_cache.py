@@ -6,6 +6,8 @@ import dataclasses
 import hashlib
 import json
 
+import pytest
+
 from radteach.config import compose, to_settings
 from radteach.sim.cache import cached_sessions, session_key
 from radteach.sim.settings import EnvSettings, SimSettings
@@ -64,3 +66,17 @@ def test_cache_keys_leave_out_only_the_entries_at_their_neutral_value():
     kept = {"sim": {"radar": {"fps": 20}, "seed": 1}, "version": 3}  # the hash of what is kept, computed here
     assert settings_key(settings, neutral) == hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()[:12]
     assert settings_key(changed, neutral) != settings_key(settings, neutral)
+
+
+def test_a_simulation_that_fails_leaves_nothing_in_the_cache(tmp_path, monkeypatch):
+    import radteach.sim.session_writer as writer
+
+    def half_then_fail(sim, env, folder):
+        folder.mkdir(parents=True)
+        (folder / "radar.bin").write_bytes(b"half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(writer, "simulate_session", half_then_fail)
+    with pytest.raises(OSError, match="No space left"):
+        cached_sessions(*settings(), [3], tmp_path)
+    assert list(tmp_path.iterdir()) == []
