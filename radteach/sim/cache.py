@@ -17,6 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from radteach.cache_key import partial_path, settings_key
+from radteach.errors import ConfigError
 from radteach.sim.settings import EnvSettings, SimSettings
 
 # Bump when the simulator's output changes for the same settings, so that old caches are not reused.
@@ -85,15 +86,36 @@ def cached_sessions(
         if (p / "session.json").is_file() and on_done:
             on_done(p, True)
     if workers <= 1 or len(missing) <= 1:
-        for s, p in missing:
+        for k, (s, p) in enumerate(missing):
             _simulate_one(s, env, str(p))
+            if k == 0:
+                check_room(p, len(missing) - 1, cache_dir)
             if on_done:
                 on_done(p, False)
     else:
         with ProcessPoolExecutor(max_workers=min(workers, len(missing))) as pool:
             futures = [pool.submit(_simulate_one, s, env, str(p)) for s, p in missing]
-            for f in futures:
+            for k, f in enumerate(futures):
                 done = Path(f.result())
+                if k == 0:
+                    try:
+                        check_room(done, len(missing) - 1, cache_dir)
+                    except ConfigError:
+                        pool.shutdown(cancel_futures=True)
+                        raise
                 if on_done:
                     on_done(done, False)
     return paths
+
+
+def check_room(first: Path, remaining: int, cache_dir: Path) -> None:
+    """Refuse to go on when ``remaining`` more sessions of the size of the ``first`` one just simulated would not fit
+    on ``cache_dir``'s disk (the first stays cached), rather than fail half-way with a full disk."""
+    size = sum(f.stat().st_size for f in first.rglob("*") if f.is_file())
+    free = shutil.disk_usage(cache_dir).free
+    if remaining > 0 and size * remaining > free:
+        raise ConfigError(
+            f"cache_dir {cache_dir}: {free / 1e9:.1f} GB free, expected about {size * remaining / 1e9:.1f} GB for the "
+            f"{remaining} sessions still to simulate ({size / 1e9:.2f} GB each): free some space, choose another "
+            "cache_dir= or fewer sessions"
+        )

@@ -9,6 +9,7 @@ import json
 import pytest
 
 from radteach.config import compose, to_settings
+from radteach.errors import ConfigError
 from radteach.sim.cache import cached_sessions, session_key
 from radteach.sim.settings import EnvSettings, SimSettings
 
@@ -80,3 +81,25 @@ def test_a_simulation_that_fails_leaves_nothing_in_the_cache(tmp_path, monkeypat
     with pytest.raises(OSError, match="No space left"):
         cached_sessions(*settings(), [3], tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_sessions_that_would_not_fit_on_the_disk_are_refused_after_the_first(tmp_path, monkeypatch, workers):
+    from types import SimpleNamespace
+
+    import radteach.sim.cache as cache
+
+    first_size = {}
+
+    def little_room(path):
+        # room for one more session of the first one's size, not for the two still to simulate
+        done = [p for p in tmp_path.iterdir() if not p.name.startswith(".")]
+        first_size.setdefault("b", sum(f.stat().st_size for f in done[0].rglob("*") if f.is_file()))
+        return SimpleNamespace(total=10**12, used=10**12, free=int(1.5 * first_size["b"]))
+
+    monkeypatch.setattr(cache.shutil, "disk_usage", little_room)
+    with pytest.raises(ConfigError, match=r"GB free, expected about .* GB for the 2 sessions still to simulate"):
+        cached_sessions(*settings(), [3, 4, 5], tmp_path, workers=workers)
+    kept = [p for p in tmp_path.iterdir() if (p / "session.json").is_file()]
+    assert len(kept) >= 1 and not any(p.name.startswith(".partial") for p in tmp_path.iterdir())
+    assert len(cached_sessions(*settings(), [3], tmp_path)) == 1  # what was simulated stays usable
