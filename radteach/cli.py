@@ -12,7 +12,7 @@ import os
 import sys
 import warnings
 
-from radteach.errors import RadteachError, RadteachWarning
+from radteach.errors import RadteachError, RadteachWarning, user_error_message
 
 # name → ("module:function", one-line help). Each function takes the remaining argv, returns an exit code.
 TASKS: dict[str, tuple[str, str]] = {
@@ -82,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         func = getattr(importlib.import_module(module_name), func_name)
         return int(func(rest) or 0)
-    except RadteachError as exc:
-        print(f"radteach: error: {exc}", file=sys.stderr)
+    except (RadteachError, OSError) as exc:
+        message = user_error_message(exc)
+        if message is None:
+            raise
+        print(f"radteach: error: {message}", file=sys.stderr)
         return 2

@@ -64,18 +64,21 @@ def to_settings(schema: type[T], node: DictConfig | dict | None, prefix: str) ->
 def run_hydra_task(config_name: str, task: Callable[[DictConfig], object], argv: list[str]) -> int:
     """Run ``task`` under ``@hydra.main`` with ``argv`` as the overrides (``--multirun`` sweeps work).
 
-    A `RadteachError` inside the task prints ``radteach: error: <message>`` and exits 2, as every
+    A `RadteachError` (or a full disk) inside the task prints ``radteach: error: <message>`` and exits 2, as every
     other task does.
     """
     import hydra
 
-    from radteach.errors import RadteachError
+    from radteach.errors import RadteachError, user_error_message
 
     def wrapped(cfg: DictConfig) -> None:
         try:
             task(cfg)
-        except RadteachError as exc:
-            print(f"radteach: error: {exc}", file=sys.stderr)
+        except (RadteachError, OSError) as exc:
+            message = user_error_message(exc)
+            if message is None:
+                raise
+            print(f"radteach: error: {message}", file=sys.stderr)
             raise SystemExit(2) from None
 
     saved = sys.argv
