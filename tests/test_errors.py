@@ -31,3 +31,15 @@ def test_a_hydra_task_that_fills_the_disk_exits_2_with_one_line(tmp_path, capsys
         f"radteach: error: {tmp_path / 'x.npz'}: no space left on the device, expected room to write "
         "(cached sessions can go: they come back)"
     )
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs Linux's /dev/full (always full)")
+def test_a_capture_written_to_a_full_disk_names_its_file():
+    import numpy as np
+
+    from radteach.io.dca1000 import write_frames
+
+    cube = np.ones((2, 4, 1, 4, 64), np.complex64)
+    with pytest.raises(OSError) as failed:
+        write_frames("/dev/full", cube, order="IQIQ")
+    assert user_error_message(failed.value).startswith("/dev/full: no space left on the device")

@@ -383,11 +383,14 @@ def write_frames(path: PathLike, cube: np.ndarray, *, order: str, mode: str = "w
         )
     step = max(1, _WRITE_CHUNK_SAMPLES // max(frame_size, 1))
     written = 0
-    with open(path, mode) as f:
-        for f0 in range(0, cube.shape[0], step):
-            data = encode_lvds(cube[f0 : f0 + step], order=order)
-            data.tofile(f)
-            written += data.nbytes
+    try:
+        with open(path, mode) as f:
+            for f0 in range(0, cube.shape[0], step):
+                data = encode_lvds(cube[f0 : f0 + step], order=order)
+                f.write(data.tobytes())  # (numpy's tofile reports a full disk without its errno)
+                written += data.nbytes
+    except OSError as exc:  # name the file (a full disk's error does not)
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
     return written
 
 
