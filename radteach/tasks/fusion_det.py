@@ -302,7 +302,8 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
     for name in students:
         result, systems[name] = fit_and_test_detector(cfg, name, datamodule, out, num_classes=max(1, len(classes)))
         metrics.update(result)
-    if fd.get("figure") and datamodule.has_test:
+    figure = str(fd.figure.get("name") or "detections.png") if fd.get("figure") and datamodule.has_test else None
+    if figure:
         save_figure(systems, datamodule.test_set, out, fd.figure)
     if len(students) == 2:
         a, b = students
@@ -311,8 +312,7 @@ def fusion_det(cfg: DictConfig) -> dict[str, float]:
             if other in metrics and metrics[key] >= 0 and metrics[other] >= 0:  # COCO's −1: not defined
                 metrics[f"delta/{key[len(a) + 1 :]}"] = metrics[other] - metrics[key]
     print_table(metrics, students, envs)
-    drawn = fd.get("figure") and datamodule.has_test
-    write_tables(metrics, students, out, figure=str(fd.figure.get("name") or "detections.png") if drawn else None)
+    write_tables(metrics, students, out, figure=figure)
     return metrics
 
 

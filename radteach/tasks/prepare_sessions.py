@@ -114,7 +114,6 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     """Do steps 1–4 of the module docstring for one session into the new folder ``out_path``."""
     import cv2
     import torch
-    from omegaconf import OmegaConf
 
     from radteach.config import to_settings
     from radteach.eval.camera_truth import camera_truth
@@ -124,7 +123,6 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
     from radteach.label.labeler import LabelSettings
     from radteach.radar.pipeline import RadarSettings
     from radteach.radar.track_frames import track_frames
-    from radteach.tasks.common import build_teacher
 
     torch.set_num_threads(int(cfg.get("threads_per_worker") or 1))
     cv2.setNumThreads(1)
@@ -141,10 +139,7 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
         )
         tf.save(partial / "track_frames.npz")
 
-        key = json.dumps(cfg["teacher"], sort_keys=True)
-        if key not in _TEACHERS:
-            _TEACHERS[key] = build_teacher(OmegaConf.create(cfg["teacher"]))
-        teacher = _TEACHERS[key]
+        teacher = cached_teacher(cfg["teacher"])
         gt = load_ground_truth(session) if session.simulated else None
         truth = camera_truth(session, gt) if gt is not None else None
         if truth is not None:
@@ -177,16 +172,26 @@ def prepare_session(session_path: str, cfg: dict, out_path: str) -> str:
 def check_settings(cfg: dict) -> None:
     """Build ``cfg``'s radar, label and teacher settings (the teacher's weights included) once, so that a wrong
     value is a `ConfigError` before any session is simulated or prepared."""
-    from omegaconf import OmegaConf
 
     from radteach.config import to_settings
     from radteach.label.labeler import LabelSettings
     from radteach.radar.pipeline import RadarSettings
-    from radteach.tasks.common import build_teacher
 
     to_settings(RadarSettings, cfg["radar"], "radar")
     to_settings(LabelSettings, cfg["label"], "label")
-    build_teacher(OmegaConf.create(cfg["teacher"]))
+    cached_teacher(cfg["teacher"])  # kept: the sessions prepared in this process (or forked from it) use it
+
+
+def cached_teacher(teacher_cfg: dict):
+    """The camera teacher of ``teacher_cfg``, built once per process and config."""
+    from omegaconf import OmegaConf
+
+    from radteach.tasks.common import build_teacher
+
+    key = json.dumps(teacher_cfg, sort_keys=True)
+    if key not in _TEACHERS:
+        _TEACHERS[key] = build_teacher(OmegaConf.create(teacher_cfg))
+    return _TEACHERS[key]
 
 
 def prepared_folder(cache_dir: Path, session: Path, cfg: dict) -> Path:
